@@ -1,0 +1,74 @@
+"""Command line: ``python -m mps run SCENE [--set k=v ...] --out DIR`` and ``--resume DIR``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ._scene import SceneError, load_scene
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m mps", description="MPS free-surface solver (scene files)")
+    sub = ap.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a scene (or resume an interrupted run)")
+    run.add_argument("scene", nargs="?", help="scene TOML file")
+    run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                     help="override a scene value (repeatable)")
+    run.add_argument("--out", help="run directory (created)")
+    run.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    plan = sub.add_parser("plan", help="print the assembled step of a scene without running it")
+    plan.add_argument("scene")
+    plan.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    args = ap.parse_args(argv)
+
+    from ._simulation import Simulation, SimulationError
+
+    out = getattr(args, "resume", None) or getattr(args, "out", None)
+    try:
+        if args.command == "plan":
+            sim = Simulation(load_scene(args.scene, args.overrides))
+            print("\n".join(sim.plan()))
+            return 0
+        if args.resume:
+            if args.scene or args.overrides or args.out:
+                ap.error("--resume DIR takes no scene, --set or --out (the run keeps its own scene.toml)")
+            sim = Simulation.resume(args.resume, progress=not args.no_progress)
+            out = args.resume
+            print(f"resuming {out} at t = {sim.t:.6g} s (step {sim.steps})", file=sys.stderr)
+        else:
+            if not args.scene or not args.out:
+                ap.error("run needs SCENE and --out DIR (or --resume DIR)")
+            scene = load_scene(args.scene, args.overrides)
+            from ._output import RunDirectory
+
+            if RunDirectory(args.out).holds_run():
+                print(f"error: {args.out} already holds a run; continue it with --resume {args.out} "
+                      "or choose another --out", file=sys.stderr)
+                return 2
+            sim = Simulation(scene, out=args.out, progress=not args.no_progress)
+            out = args.out
+        summary = sim.run()
+    except SceneError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except FileNotFoundError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"error: {e}\n(outputs so far and the last checkpoint are in the run directory)", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"\ninterrupted; continue with: python -m mps run --resume {out}", file=sys.stderr)
+        return 130
+    d = summary["diagnostics"]
+    print(json.dumps({k: summary[k] for k in ("scene", "status", "t", "steps", "wall_time_s",
+                                               "particle_steps_per_second")} | {"final": d}, indent=1))
+    print(f"results in {out}/ (series.csv, summary.json, frames.pvd)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

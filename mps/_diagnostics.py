@@ -1,0 +1,82 @@
+"""Diagnostics written at each output time: common ones and scene-specific registries.
+
+Every function takes the simulation and returns {column: value}; lengths in m, pressures in Pa.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+
+from ._geometry import inside_solid
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._simulation import Simulation
+
+
+def common(sim: "Simulation") -> dict[str, float]:
+    v = sim.vel[: sim.n_fluid]
+    speed2 = (v * v).sum(axis=1)
+    mass = sim.scene.fluid.density * sim.d0**2  # per unit depth, kg/m
+    pos = sim.pos[: sim.n_fluid]
+    return {
+        "n_fluid": sim.n_fluid,
+        "max_speed": float(np.sqrt(speed2.max())) if len(v) else 0.0,
+        "kinetic_energy": float(0.5 * mass * speed2.sum()),
+        "wall_penetrations": int(inside_solid(pos, sim.particles.solids).sum()),
+        "escaped": int(sim.escaped_mask().sum()),
+        "nonfinite": int((~np.isfinite(sim.pos[: sim.n_fluid])).any(axis=1).sum()),
+    }
+
+
+def _dam_break(sim: "Simulation") -> dict[str, float]:
+    """Surge front ``front_x`` (m from the back wall, along the floor) and ``column_height`` (m, at
+    the back wall): the leading/top particle centre plus half a spacing, which gives the initial
+    column's true edges (a, 2a) at t = 0.  Isolated spray (n* < 0.5 n0) does not count."""
+    d0 = sim.d0
+    pos = sim.pos[: sim.n_fluid]
+    connected = sim.n[: sim.n_fluid] >= 0.5 * sim.consts.n0_nd
+    near_floor = connected & (pos[:, 1] < 3.0 * d0)
+    near_back = connected & (pos[:, 0] < 2.0 * d0)
+    front = pos[near_floor, 0].max() + 0.5 * d0 if near_floor.any() else 0.0
+    height = pos[near_back, 1].max() + 0.5 * d0 if near_back.any() else 0.0
+    return {"front_x": float(front), "column_height": float(height)}
+
+
+def _still_tank(sim: "Simulation") -> dict[str, float]:
+    """Hydrostatic check: the water level h (top particle centre + d0/2, mean over the top layer) and
+    the error of the layer-mean pressure against rho g (h - y), relative to rho g h."""
+    d0 = sim.d0
+    pos = sim.pos[: sim.n_fluid]
+    p = sim.p[: sim.n_fluid]
+    g = abs(sim.scene.effects.gravity.acceleration[1]) if sim.scene.effects.gravity else 0.0
+    rho = sim.scene.fluid.density
+    layer = np.floor(pos[:, 1] / d0).astype(int)
+    top = layer.max()
+    h = float(pos[layer == top, 1].mean() + 0.5 * d0)
+    if g == 0.0:
+        return {"water_level": h, "hydrostatic_error": 0.0, "mean_pressure_ratio": 1.0}
+    errs = []
+    num = den = 0.0
+    for k in range(max(layer.min(), 0), top - 1):  # the two top layers sit at the p = 0 surface
+        sel = layer == k
+        if sel.sum() == 0:
+            continue
+        y = pos[sel, 1].mean()
+        p_ref = rho * g * (h - y)
+        errs.append(abs(p[sel].mean() - p_ref))
+        num += p[sel].sum()
+        den += rho * g * (h - pos[sel, 1]).sum()
+    return {
+        "water_level": h,
+        "hydrostatic_error": float(max(errs) / (rho * g * h)) if errs else 0.0,
+        "mean_pressure_ratio": float(num / den) if den else 1.0,
+    }
+
+
+SCENE_DIAGNOSTICS: dict[str, Callable[["Simulation"], dict[str, float]]] = {
+    "none": lambda sim: {},
+    "dam_break": _dam_break,
+    "still_tank": _still_tank,
+}

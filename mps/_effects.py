@@ -1,0 +1,90 @@
+"""Physical effects a scene can declare, each an object the step calls.
+
+A scene names its effects under ``[effects]``; only those are built, so an undeclared effect has no
+object, no array and no kernel call (DEVELOPERS.md: simulate only the effects a scene calls for).
+Acceleration effects act in the predict stage (seed eq. (8)); boundary effects change the
+neighbour search and move particles across a periodic cut.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from . import _kernels as K
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._simulation import Simulation
+
+
+class Gravity:
+    """F = g on every fluid particle (seed eq. (8))."""
+
+    name = "gravity"
+    stage = "predict"
+
+    def __init__(self, scene, consts):
+        self.g = np.array(scene.effects.gravity.acceleration, float)
+
+    def describe(self) -> str:
+        return f"gravity g = ({self.g[0]:g}, {self.g[1]:g}) m/s^2"
+
+    def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
+        acc += self.g
+
+
+class Viscosity:
+    """nu <lap u> (seed eqs. (6)-(7)), re of the Laplacian, neighbours fluid and wall (u_wall = 0)."""
+
+    name = "viscosity"
+    stage = "predict"
+    needs_neighbours = True
+
+    def __init__(self, scene, consts):
+        self.nu = scene.fluid.kinematic_viscosity
+        self.coeff = 2 * 2 * self.nu / (consts.n0_lap * consts.lambda_lap)
+        self.re = consts.re_lap
+
+    def describe(self) -> str:
+        return f"viscosity nu = {self.nu:g} m^2/s (Laplacian model, re = {self.re:.4g} m)"
+
+    def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
+        images, start, nbr, img = sim.neighbours.arrays
+        K.viscous_acceleration(
+            sim.pos, sim.vel, images, start, nbr, img, sim.n_fluid, sim.n_solve, self.re, self.coeff, acc
+        )
+
+
+class Periodic:
+    """Periodic boundary in x with translation xi = (L, -Delta) (seed eqs. (16)-(17), Fig. 1)."""
+
+    name = "periodic"
+    stage = "boundary"
+
+    def __init__(self, scene, consts):
+        pe = scene.effects.periodic
+        self.x0 = pe.x0
+        self.length = pe.length
+        self.drop = pe.drop
+        self.translation = (pe.length, -pe.drop)
+
+    def describe(self) -> str:
+        return f"periodic in x over [{self.x0:g}, {self.x0 + self.length:g}] m, xi = ({self.length:g}, {-self.drop:g}) m"
+
+    def wrap(self, pos: np.ndarray, n_fluid: int) -> int:
+        """Move fluid particles that left the span to their image inside it; returns how many."""
+        x = pos[:n_fluid, 0]
+        out_hi = x >= self.x0 + self.length
+        out_lo = x < self.x0
+        pos[:n_fluid][out_hi] -= self.translation
+        pos[:n_fluid][out_lo] += self.translation
+        return int(out_hi.sum() + out_lo.sum())
+
+
+EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "periodic": Periodic}
+
+
+def build_effects(scene, consts) -> list:
+    """The effect objects of the effects a scene declares, in a fixed order."""
+    return [EFFECTS[name](scene, consts) for name in scene.effects.declared()]

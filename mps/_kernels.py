@@ -1,0 +1,553 @@
+"""Numba kernels of the MPS method: pure functions on flat arrays plus a neighbour list.
+
+Conventions (see ``../shared/notes/mps-method.md``):
+- particles are ordered fluid [0, n_fluid), wall [n_fluid, n_solve), dummy [n_solve, n);
+- the neighbour list is CSR (``start``, ``nbr``, ``img``): neighbour ``nbr[k]`` of row ``i`` sits at
+  ``pos[nbr[k]] + images[img[k]]``, so a periodic translation (seed eqs. (16)-(17)) is one more row of
+  ``images``; without periodic boundaries ``images`` is ``[[0, 0]]``;
+- r_ij = r_j - r_i, w(r) = re/r - 1 for r < re (seed eq. (4)).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+# A floor on pair distance: two coincident particles must not give an infinite weight.
+_R_FLOOR = 1.0e-9
+
+
+@njit(cache=True, inline="always")
+def weight(r, re):
+    """Seed eq. (4): w(r) = re/r - 1 for r < re, else 0."""
+    if r >= re:
+        return 0.0
+    return re / max(r, _R_FLOOR * re) - 1.0
+
+
+# ---------------------------------------------------------------------------------------------
+# Neighbour search: cell lists, then a Verlet list with a skin.
+
+
+@njit(cache=True)
+def _cell_of(x, y, xmin, ymin, inv_cell, nx, ny):
+    cx = int(np.floor((x - xmin) * inv_cell))
+    cy = int(np.floor((y - ymin) * inv_cell))
+    # Clamping is 1-Lipschitz in cell units, so pairs within one cell width stay in adjacent cells.
+    cx = min(max(cx, 0), nx - 1)
+    cy = min(max(cy, 0), ny - 1)
+    return cx, cy
+
+
+@njit(cache=True)
+def build_cells(entry_pos, xmin, ymin, cell, nx, ny):
+    """Counting sort of entries (particles and their periodic images) into square cells."""
+    m = entry_pos.shape[0]
+    inv_cell = 1.0 / cell
+    cell_id = np.empty(m, np.int64)
+    counts = np.zeros(nx * ny + 1, np.int64)
+    for e in range(m):
+        cx, cy = _cell_of(entry_pos[e, 0], entry_pos[e, 1], xmin, ymin, inv_cell, nx, ny)
+        c = cy * nx + cx
+        cell_id[e] = c
+        counts[c + 1] += 1
+    cell_start = np.cumsum(counts)
+    fill = cell_start[:-1].copy()
+    order = np.empty(m, np.int64)
+    for e in range(m):
+        c = cell_id[e]
+        order[fill[c]] = e
+        fill[c] += 1
+    return cell_start, order
+
+
+@njit(cache=True, parallel=True)
+def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order, xmin, ymin, cell, nx, ny, rc):
+    """Neighbours within rc of each row particle i < n_rows: CSR (start, nbr, img)."""
+    inv_cell = 1.0 / cell
+    rc2 = rc * rc
+    counts = np.zeros(n_rows + 1, np.int64)
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        cx, cy = _cell_of(xi, yi, xmin, ymin, inv_cell, nx, ny)
+        c = 0
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                g = gy * nx + gx
+                for s in range(cell_start[g], cell_start[g + 1]):
+                    e = order[s]
+                    if entry_idx[e] == i and entry_img[e] == 0:
+                        continue
+                    dx = entry_pos[e, 0] - xi
+                    dy = entry_pos[e, 1] - yi
+                    if dx * dx + dy * dy < rc2:
+                        c += 1
+        counts[i + 1] = c
+    start = np.cumsum(counts)
+    nbr = np.empty(start[-1], np.int32)
+    img = np.empty(start[-1], np.int8)
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        cx, cy = _cell_of(xi, yi, xmin, ymin, inv_cell, nx, ny)
+        k = start[i]
+        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
+                g = gy * nx + gx
+                for s in range(cell_start[g], cell_start[g + 1]):
+                    e = order[s]
+                    if entry_idx[e] == i and entry_img[e] == 0:
+                        continue
+                    dx = entry_pos[e, 0] - xi
+                    dy = entry_pos[e, 1] - yi
+                    if dx * dx + dy * dy < rc2:
+                        nbr[k] = entry_idx[e]
+                        img[k] = entry_img[e]
+                        k += 1
+    return start, nbr, img
+
+
+@njit(cache=True)
+def max_displacement(pos, ref, n):
+    """Largest |pos - ref| over the first n particles (the moving ones)."""
+    m = 0.0
+    for i in range(n):
+        dx = pos[i, 0] - ref[i, 0]
+        dy = pos[i, 1] - ref[i, 1]
+        d = dx * dx + dy * dy
+        if d > m:
+            m = d
+    return np.sqrt(m)
+
+
+# ---------------------------------------------------------------------------------------------
+# Operators.
+
+
+@njit(cache=True, parallel=True)
+def number_density(pos, images, start, nbr, img, n_rows, re, out):
+    """Seed eq. (5): n_i = sum_{j != i} w(|r_ij|), over every neighbour (fluid, wall, dummy)."""
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            s += weight(np.sqrt(dx * dx + dy * dy), re)
+        out[i] = s
+
+
+@njit(cache=True, parallel=True)
+def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, acc):
+    """Seed eq. (6): nu <lap u>_i = (2 d nu / (n0 lambda)) sum (u_j - u_i) w, added to acc.
+
+    ``coeff`` = 2 d nu / (n0 lambda) with n0, lambda of the Laplacian radius.  Neighbours are fluid
+    and wall particles (wall velocity zero: approximate no-slip); dummies hold no velocity.
+    """
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        ax = 0.0
+        ay = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            w = weight(np.sqrt(dx * dx + dy * dy), re)
+            if w > 0.0:
+                ax += (vel[j, 0] - vel[i, 0]) * w
+                ay += (vel[j, 1] - vel[i, 1]) * w
+        acc[i, 0] += coeff * ax
+        acc[i, 1] += coeff * ay
+
+
+# PPE row status.
+UNKNOWN = 0
+DIRICHLET = 1  # free surface: p = 0 (seed eq. (15))
+INACTIVE = 2  # wall particle with no fluid within the Laplacian radius: left out of the PPE
+
+
+@njit(cache=True, parallel=True)
+def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, re_nd, min_count, re_lap, status):
+    """Free surface n*_i < beta n0 -> DIRICHLET; wall particles out of the fluid's reach -> INACTIVE.
+
+    With ``min_count`` > 0 the surface needs a second sign too: fewer than ``min_count`` neighbours
+    within re_nd (a particle beside a small void keeps its count and stays in the PPE).
+    """
+    re2 = re_lap * re_lap
+    rn2 = re_nd * re_nd
+    for i in prange(n_solve):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        if n_star[i] < beta_n0:
+            surface = True
+            if min_count > 0:
+                c = 0
+                for k in range(start[i], start[i + 1]):
+                    j = nbr[k]
+                    dx = pos[j, 0] + images[img[k], 0] - xi
+                    dy = pos[j, 1] + images[img[k], 1] - yi
+                    if dx * dx + dy * dy < rn2:
+                        c += 1
+                surface = c < min_count
+            if surface:
+                status[i] = DIRICHLET
+                continue
+        st = UNKNOWN
+        if i >= n_fluid:
+            st = INACTIVE
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if j < n_fluid:
+                    dx = pos[j, 0] + images[img[k], 0] - xi
+                    dy = pos[j, 1] + images[img[k], 1] - yi
+                    if dx * dx + dy * dy < re2:
+                        st = UNKNOWN
+                        break
+        status[i] = st
+
+
+@njit(cache=True, parallel=True)
+def assemble_ppe(pos, images, start, nbr, img, n_solve, status, unknown_of, n_unknown, source, re_lap, rhs_coeff, diag_shift):
+    """The pressure Poisson equation as a symmetric positive definite CSR system A p = b.
+
+    Koshizuka & Oka's PPE <lap p>_i = -(rho/dt^2) s_i (the seed's eq. (13) with the sign the method
+    needs, see notes; s_i = (n*_i - n0)/n0 for the density source) with the Laplacian model
+    (2d/(lambda n0_lap)) sum (p_j - p_i) w, multiplied by -lambda n0_lap/(2d):
+    sum_j w_ij (p_i - p_j) = rhs_coeff s_i, rhs_coeff = lambda n0_lap rho / (2 d dt^2).
+    Dirichlet neighbours (p = 0) add to the diagonal only; inactive walls and dummies are left out.
+    ``diag_shift`` adds artificial compressibility: lambda n0_lap rho kappa / (2 d dt^2).
+    """
+    counts = np.zeros(n_unknown + 1, np.int64)
+    for i in prange(n_solve):
+        if status[i] != UNKNOWN:
+            continue
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        c = 1
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve or status[j] != UNKNOWN:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            if dx * dx + dy * dy < re_lap * re_lap:
+                c += 1
+        counts[unknown_of[i] + 1] = c
+    indptr = np.cumsum(counts)
+    indices = np.empty(indptr[-1], np.int32)
+    data = np.empty(indptr[-1], np.float64)
+    b = np.empty(n_unknown, np.float64)
+    for i in prange(n_solve):
+        if status[i] != UNKNOWN:
+            continue
+        row = unknown_of[i]
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        q = indptr[row]
+        diag_at = q
+        q += 1
+        diag = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve or status[j] == INACTIVE:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            w = weight(np.sqrt(dx * dx + dy * dy), re_lap)
+            if w > 0.0:
+                diag += w
+                if status[j] == UNKNOWN:
+                    indices[q] = unknown_of[j]
+                    data[q] = -w
+                    q += 1
+        indices[diag_at] = row
+        data[diag_at] = diag + diag_shift
+        b[row] = rhs_coeff * source[i]
+    return indptr, indices, data, b
+
+
+@njit(cache=True, parallel=True)
+def velocity_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve, re, coeff, out):
+    """<div u>_i = (d/n0) sum (u_j - u_i) . r_ij w / r^2 over fluid and wall neighbours (walls at rest)."""
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                du = (vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy
+                s += du * weight(np.sqrt(r2), re) / max(r2, (_R_FLOOR * re) ** 2)
+        out[i] = coeff * s
+
+
+@njit(cache=True, parallel=True)
+def csr_matvec(indptr, indices, data, x, out):
+    for r in prange(out.shape[0]):
+        s = 0.0
+        for q in range(indptr[r], indptr[r + 1]):
+            s += data[q] * x[indices[q]]
+        out[r] = s
+
+
+@njit(cache=True, parallel=True)
+def _dot(a, b):
+    s = 0.0
+    for i in prange(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True)
+def relative_residual(indptr, indices, data, b, x):
+    """||b - A x|| / ||b|| (1 where ||b|| = 0 and x != 0, 0 where both vanish)."""
+    ax = np.empty_like(b)
+    csr_matvec(indptr, indices, data, x, ax)
+    r = b - ax
+    nb = np.sqrt(_dot(b, b))
+    nr = np.sqrt(_dot(r, r))
+    if nb == 0.0:
+        return 0.0 if nr == 0.0 else 1.0
+    return nr / nb
+
+
+@njit(cache=True, parallel=True)
+def _pcg_update(x, r, p, ap, z, inv_diag, alpha):
+    """x += alpha p; r -= alpha Ap; z = M^-1 r; returns (r.z, r.r)."""
+    rz = 0.0
+    rr = 0.0
+    for i in prange(x.shape[0]):
+        x[i] += alpha * p[i]
+        ri = r[i] - alpha * ap[i]
+        r[i] = ri
+        zi = inv_diag[i] * ri
+        z[i] = zi
+        rz += ri * zi
+        rr += ri * ri
+    return rz, rr
+
+
+@njit(cache=True, parallel=True)
+def _pcg_direction(p, z, beta):
+    for i in prange(p.shape[0]):
+        p[i] = z[i] + beta * p[i]
+
+
+@njit(cache=True)
+def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
+    """Jacobi-preconditioned conjugate gradients from the initial guess x (warm start), in place.
+
+    Stops when ||b - A x|| <= rtol ||b||.  Returns (iterations, relative residual of the recurrence).
+    """
+    n = b.shape[0]
+    nb = np.sqrt(_dot(b, b))
+    if nb == 0.0:
+        x[:] = 0.0
+        return 0, 0.0
+    inv_diag = np.empty(n)
+    for r in range(n):
+        d = 0.0
+        for q in range(indptr[r], indptr[r + 1]):
+            if indices[q] == r:
+                d = data[q]
+        inv_diag[r] = 1.0 / d if d > 0.0 else 1.0
+    ap = np.empty(n)
+    csr_matvec(indptr, indices, data, x, ap)
+    r = b - ap
+    z = inv_diag * r
+    p = z.copy()
+    rz = _dot(r, z)
+    rr = _dot(r, r)
+    tol2 = (rtol * nb) ** 2
+    it = 0
+    while rr > tol2 and it < max_iterations:
+        csr_matvec(indptr, indices, data, p, ap)
+        pap = _dot(p, ap)
+        if pap <= 0.0:
+            break
+        alpha = rz / pap
+        rz_new, rr = _pcg_update(x, r, p, ap, z, inv_diag, alpha)
+        _pcg_direction(p, z, rz_new / rz)
+        rz = rz_new
+        it += 1
+    return it, np.sqrt(rr) / nb
+
+
+@njit(cache=True, parallel=True)
+def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
+    """Seed eq. (3) with the d/n0 the text names: <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2.
+
+    ``min_form``: p_hat_i = min(p_i, p_j over neighbours within re) (Koshizuka, always repulsive);
+    otherwise p_hat_i = p_i (the seed's p_j - p_i).  Neighbours are fluid and wall particles.
+    ``corrected`` (GC, Khayyer & Gotoh 2011): d/n0 becomes C_i/n0 with
+    C_i = [(1/n0) sum w r_ij (x) r_ij / r^2]^-1, exact for linear fields on truncated supports (free
+    surface, walls); where that matrix is near-singular (a few neighbours on a line) d I is kept.
+    """
+    dim = 2.0
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        p_hat = p[i]
+        gx = 0.0
+        gy = 0.0
+        mxx = 0.0
+        mxy = 0.0
+        myy = 0.0
+        if min_form:
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if j >= n_solve:
+                    continue
+                dx = pos[j, 0] + images[img[k], 0] - xi
+                dy = pos[j, 1] + images[img[k], 1] - yi
+                if dx * dx + dy * dy < re * re and p[j] < p_hat:
+                    p_hat = p[j]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                r2 = max(r2, (_R_FLOOR * re) ** 2)
+                w = weight(np.sqrt(r2), re)
+                f = (p[j] - p_hat) * w / r2
+                gx += f * dx
+                gy += f * dy
+                if corrected:
+                    mxx += w * dx * dx / r2
+                    mxy += w * dx * dy / r2
+                    myy += w * dy * dy / r2
+        cxx = dim
+        cxy = 0.0
+        cyy = dim
+        if corrected:
+            mxx /= n0
+            mxy /= n0
+            myy /= n0
+            det = mxx * myy - mxy * mxy
+            # A full lattice gives det = 1/d^2; below a tenth of that the inverse is not trusted.
+            if det > 0.1 / (dim * dim):
+                cxx = myy / det
+                cxy = -mxy / det
+                cyy = mxx / det
+        out[i, 0] = (cxx * gx + cxy * gy) / n0
+        out[i, 1] = (cxy * gx + cyy * gy) / n0
+
+
+@njit(cache=True, parallel=True)
+def scalar_gradient(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coeff, out):
+    """<grad phi>_i = (d/n0) sum (phi_j - phi_i) r_ij w / r^2 over fluid and wall neighbours."""
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        gx = 0.0
+        gy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                f = (phi[j] - phi[i]) * weight(np.sqrt(r2), re) / max(r2, (_R_FLOOR * re) ** 2)
+                gx += f * dx
+                gy += f * dy
+        out[i, 0] = coeff * gx
+        out[i, 1] = coeff * gy
+
+
+@njit(cache=True, parallel=True)
+def scalar_laplacian(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coeff, out):
+    """<lap phi>_i = (2d/(lambda n0)) sum (phi_j - phi_i) w over fluid and wall neighbours."""
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            s += (phi[j] - phi[i]) * weight(np.sqrt(dx * dx + dy * dy), re)
+        out[i] = coeff * s
+
+
+@njit(cache=True)
+def lattice_constants(re):
+    """n0 = sum w, lambda = sum w r^2 / sum w and the neighbour count within re, over a fully
+    surrounded particle of the square lattice of unit spacing (re in d0; lambda in d0^2)."""
+    m = int(np.ceil(re)) + 1
+    sw = 0.0
+    swr2 = 0.0
+    count = 0
+    for a in range(-m, m + 1):
+        for c in range(-m, m + 1):
+            if a == 0 and c == 0:
+                continue
+            r = np.sqrt(float(a * a + c * c))
+            w = weight(r, re)
+            sw += w
+            swr2 += w * r * r
+            if r < re:
+                count += 1
+    return sw, swr2 / sw, count
+
+
+@njit(cache=True)
+def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, restitution, dt):
+    """Collision step: a fluid pair (or fluid-wall pair) closer than ``distance`` that approaches
+    loses its approach speed along the pair line, with restitution e (equal masses: each particle
+    takes half the impulse; a wall is immovable).  Positions move with the velocity change.
+    Sequential over pairs, each pair once (j > i for fluid pairs), so momentum is conserved exactly
+    in fluid-fluid collisions.  Returns the number of collisions."""
+    d2 = distance * distance
+    count = 0
+    for i in range(n_fluid):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve or (j < n_fluid and j <= i and img[k] == 0):
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
+            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            r2 = dx * dx + dy * dy
+            if r2 >= d2 or r2 == 0.0:
+                continue
+            r = np.sqrt(r2)
+            nx = dx / r
+            ny = dy / r
+            vn = (vel[i, 0] - vel[j, 0]) * nx + (vel[i, 1] - vel[j, 1]) * ny
+            if vn <= 0.0:
+                continue
+            count += 1
+            if j < n_fluid:
+                jmp = 0.5 * (1.0 + restitution) * vn
+                vel[i, 0] -= jmp * nx
+                vel[i, 1] -= jmp * ny
+                vel[j, 0] += jmp * nx
+                vel[j, 1] += jmp * ny
+                pos[i, 0] -= dt * jmp * nx
+                pos[i, 1] -= dt * jmp * ny
+                pos[j, 0] += dt * jmp * nx
+                pos[j, 1] += dt * jmp * ny
+            else:
+                jmp = (1.0 + restitution) * vn
+                vel[i, 0] -= jmp * nx
+                vel[i, 1] -= jmp * ny
+                pos[i, 0] -= dt * jmp * nx
+                pos[i, 1] -= dt * jmp * ny
+    return count

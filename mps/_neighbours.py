@@ -1,0 +1,85 @@
+"""Neighbour search: O(N) cell lists feeding a Verlet list with a skin, with periodic images.
+
+Periodic translation xi (seed eqs. (16)-(17)): particles within the cut-off of either end of the
+periodic span get an image at +xi or -xi, put into the cells like any particle; a pair then stores
+which image it is (``img``), and every operator reads r_j + images[img].  Without periodic
+boundaries there are no images beyond the identity and the search is the plain cell list.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels as K
+
+
+class NeighbourList:
+    """Pairs within ``cutoff + skin`` of the row particles (the first ``n_rows``).
+
+    The list stays valid while no moving particle has moved more than skin/2 since it was built;
+    ``update`` rebuilds it when needed (or when forced, e.g. after a periodic wrap).
+    """
+
+    def __init__(self, cutoff: float, skin: float, n_rows: int, n_moving: int, translation=None):
+        self.cutoff = float(cutoff)
+        self.skin = float(skin)
+        self.rc = self.cutoff + self.skin
+        self.n_rows = int(n_rows)
+        self.n_moving = int(n_moving)
+        if translation is None:
+            self.images = np.zeros((1, 2))
+        else:
+            t = np.asarray(translation, float)
+            self.images = np.array([[0.0, 0.0], t, -t])
+        self.translation = translation
+        self.periodic_x = None  # (x0, length) when periodic
+        self.start = self.nbr = self.img = None
+        self.ref_pos = None
+        self.builds = 0
+
+    def set_periodic_span(self, x0: float, length: float) -> None:
+        self.periodic_x = (float(x0), float(length))
+
+    def _entries(self, pos: np.ndarray):
+        n = pos.shape[0]
+        if self.periodic_x is None:
+            return pos, np.arange(n, dtype=np.int64), np.zeros(n, np.int8)
+        x0, length = self.periodic_x
+        lo = np.nonzero(pos[:, 0] < x0 + self.rc)[0]  # imaged downstream by +xi
+        hi = np.nonzero(pos[:, 0] > x0 + length - self.rc)[0]  # imaged upstream by -xi
+        entry_pos = np.vstack([pos, pos[lo] + self.images[1], pos[hi] + self.images[2]])
+        idx = np.concatenate([np.arange(n), lo, hi]).astype(np.int64)
+        img = np.concatenate([np.zeros(n, np.int8), np.ones(len(lo), np.int8), np.full(len(hi), 2, np.int8)])
+        return np.ascontiguousarray(entry_pos), idx, img
+
+    def build(self, pos: np.ndarray) -> None:
+        entry_pos, idx, img = self._entries(pos)
+        lo = entry_pos.min(axis=0)
+        hi = entry_pos.max(axis=0)
+        cell = self.rc
+        nx = max(int((hi[0] - lo[0]) / cell) + 1, 1)
+        ny = max(int((hi[1] - lo[1]) / cell) + 1, 1)
+        # Far-flung particles are clamped into edge cells (still correct); cap the grid's size.
+        nx, ny = min(nx, 4096), min(ny, 4096)
+        cell_start, order = K.build_cells(entry_pos, lo[0], lo[1], cell, nx, ny)
+        self.start, self.nbr, self.img = K.verlet_list(
+            pos, self.n_rows, entry_pos, idx, img, cell_start, order, lo[0], lo[1], cell, nx, ny, self.rc
+        )
+        self.ref_pos = pos[: self.n_moving].copy()
+        self.builds += 1
+
+    def update(self, pos: np.ndarray, force: bool = False) -> bool:
+        """Rebuild if forced, never built, or a moving particle moved more than skin/2."""
+        if (
+            force
+            or self.start is None
+            or K.max_displacement(pos, self.ref_pos, self.n_moving) > 0.5 * self.skin
+        ):
+            self.build(pos)
+            return True
+        return False
+
+    @property
+    def arrays(self):
+        """(images, start, nbr, img): the arguments every operator kernel takes."""
+        return self.images, self.start, self.nbr, self.img

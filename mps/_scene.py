@@ -1,0 +1,497 @@
+"""Scene files: what is simulated (geometry, fluid, effects) and how (numerics), from one TOML.
+
+A scene is a tree of frozen dataclasses.  Every key of the TOML maps onto a field; unknown keys,
+wrong types and impossible values raise :class:`SceneError` with one line naming the key.
+Command-line overrides (``--set section.key=value``) are applied to the raw TOML tree before it is
+checked, so they obey exactly the same rules.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class SceneError(ValueError):
+    """A scene file or override is wrong; the message names the key and why."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Dataclasses.  Lengths in m, times in s, densities in kg/m^3, viscosities in m^2/s.
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """An axis-aligned box [x0, x1] x [y0, y1] in m."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+
+    def check(self, key: str) -> None:
+        if not (self.x[1] > self.x[0]):
+            raise SceneError(f"{key}.x: must be [x0, x1] with x1 > x0, got {list(self.x)}")
+        if not (self.y[1] > self.y[0]):
+            raise SceneError(f"{key}.y: must be [y0, y1] with y1 > y0, got {list(self.y)}")
+
+    def contains(self, other: "Rectangle", tol: float = 0.0) -> bool:
+        return (
+            other.x[0] >= self.x[0] - tol
+            and other.x[1] <= self.x[1] + tol
+            and other.y[0] >= self.y[0] - tol
+            and other.y[1] <= self.y[1] + tol
+        )
+
+
+@dataclass(frozen=True)
+class Tank:
+    """An open-topped rectangular tank: floor at y = 0, walls at x = 0 and x = length."""
+
+    length: float
+    height: float
+    side_walls: bool = True
+    """False for a tank whose ends are a periodic boundary (the floor runs on through the cut)."""
+
+
+@dataclass(frozen=True)
+class Geometry:
+    d0: float
+    """Initial particle spacing (m); particles sit on the lattice ((i + 1/2) d0, (j + 1/2) d0)."""
+    tank: Tank
+    fluid: tuple[Rectangle, ...]
+    """Regions filled with water at rest."""
+    solid: tuple[Rectangle, ...] = ()
+    """Extra solid blocks inside the tank (weirs, obstacles)."""
+    wall_layers: int = 2
+    """Layers of wall particles (take part in the pressure Poisson equation); dummy layers behind
+    them are added automatically to fill the number-density radius."""
+
+
+@dataclass(frozen=True)
+class Fluid:
+    density: float = 1000.0
+    kinematic_viscosity: float = 1.0e-6
+
+
+@dataclass(frozen=True)
+class GravityEffect:
+    acceleration: tuple[float, float] = (0.0, -9.81)
+
+
+@dataclass(frozen=True)
+class ViscosityEffect:
+    """Laminar viscosity nu <lap u> (seed eq. (6)) with nu = fluid.kinematic_viscosity."""
+
+
+@dataclass(frozen=True)
+class PeriodicEffect:
+    """Periodic boundary in x whose translation carries a vertical shift: xi = (L, -Delta)
+    (seed eqs. (16)-(17)).  A particle leaving at x = x0 + L re-enters at x0, raised by Delta."""
+
+    x0: float
+    length: float
+    drop: float = 0.0
+
+
+@dataclass(frozen=True)
+class Effects:
+    """Physics the scene declares.  An absent effect is ``None`` and is never computed."""
+
+    gravity: GravityEffect | None = None
+    viscosity: ViscosityEffect | None = None
+    periodic: PeriodicEffect | None = None
+
+    def declared(self) -> list[str]:
+        return [f.name for f in dataclasses.fields(self) if getattr(self, f.name) is not None]
+
+
+@dataclass(frozen=True)
+class Pressure:
+    solver: str = "pcg_jacobi"
+    rtol: float = 1.0e-6
+    """Relative residual ||b - A p|| / ||b|| at which the pressure solve stops."""
+    max_iterations: int = 2000
+    on_failure: str = "stop"
+    """'stop': a solve that does not converge ends the run with an error; 'warn': it is counted
+    and reported in the summary."""
+
+
+@dataclass(frozen=True)
+class Collision:
+    """Pairwise collision step after predict (Koshizuka's practice): pairs closer than
+    ``distance`` d0 that approach exchange momentum along their line with restitution e."""
+
+    distance: float = 0.5
+    restitution: float = 0.2
+
+
+@dataclass(frozen=True)
+class Numerics:
+    re_number_density: float = 2.1
+    """Radius for number density and gradient, in units of d0 (seed: 2.1)."""
+    re_laplacian: float = 4.1
+    """Radius for the Laplacian (viscosity and PPE), in units of d0 (seed: 4.1)."""
+    beta: float = 0.97
+    """Free surface where n* < beta n0 (seed eq. (15))."""
+    surface: str = "density"
+    """'density' (seed eq. (15) alone) or 'density_and_count' (also fewer neighbours than
+    surface_count_ratio of a full lattice's count within re)."""
+    surface_count_ratio: float = 0.85
+    courant: float = 0.1
+    """alpha_dt of seed eq. (14): dt = min(alpha_dt d0 / v_max, dt_max)."""
+    dt_max: float = 1.0e-3
+    gradient: str = "min_pressure"
+    """'min_pressure' (Koshizuka: p_j - min p, always repulsive) or 'seed' (p_j - p_i, eq. (3))."""
+    gradient_correction: bool = False
+    """GC (Khayyer & Gotoh 2011): the gradient made exact for linear fields on truncated supports."""
+    clip_negative_pressure: bool = True
+    source: str = "density"
+    """PPE source: 'density' (seed eq. (13)) or 'mixed' (velocity divergence + gamma x density)."""
+    source_relaxation: float = 1.0
+    """gamma, the weight of the density deviation (n* - n0)/n0 in the PPE source; 1 with 'density' is
+    seed eq. (13); Koshizuka's sample code uses 0.2; mixed sources use about 0.01-0.1."""
+    compressibility: float = 0.0
+    """Artificial compressibility kappa (1/Pa): lap p - (rho kappa / dt^2) p = source (Ikeda et al.);
+    0 is the incompressible seed form; water's true value is 4.5e-10."""
+    collision: Collision | None = None
+    """Collision stabilisation, off unless the scene declares [numerics.collision]."""
+    neighbour_skin: float = 0.5
+    """Verlet skin in units of d0: the neighbour list is rebuilt once a particle moved skin/2."""
+    pressure: Pressure = field(default_factory=Pressure)
+
+
+@dataclass(frozen=True)
+class Run:
+    end_time: float
+    output_interval: float
+    frames: bool = True
+    """Write a .vtu frame at each output time."""
+    checkpoint_wall_seconds: float = 60.0
+    """A checkpoint is written at the first output time after this much wall time."""
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    name: str
+    description: str = ""
+    diagnostics: str = "none"
+    """Scene-specific diagnostics written to series.csv ('none', 'dam_break', 'still_tank')."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    scene: SceneInfo
+    geometry: Geometry
+    run: Run
+    fluid: Fluid = field(default_factory=Fluid)
+    effects: Effects = field(default_factory=Effects)
+    numerics: Numerics = field(default_factory=Numerics)
+
+    @property
+    def name(self) -> str:
+        return self.scene.name
+
+
+# ---------------------------------------------------------------------------------------------
+# Generic TOML tree -> dataclass conversion with key-naming errors.
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, key: str) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin is typing.Union or origin is types.UnionType:
+        non_none = [a for a in args if a is not type(None)]
+        return _convert(value, non_none[0], key)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise SceneError(f"{key}: expected a table, got {value!r}")
+        return _build(tp, value, key)
+    if origin is tuple:
+        if not isinstance(value, list):
+            raise SceneError(f"{key}: expected an array, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise SceneError(f"{key}: expected {len(args)} values, got {len(value)}")
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise SceneError(f"{key}: expected a number, got {value!r}")
+        if not math.isfinite(value):
+            raise SceneError(f"{key}: must be finite, got {value!r}")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SceneError(f"{key}: expected an integer, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise SceneError(f"{key}: expected true or false, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise SceneError(f"{key}: expected a string, got {value!r}")
+        return value
+    raise SceneError(f"{key}: unsupported type {_type_name(tp)}")  # pragma: no cover
+
+
+def _build(cls: type, table: dict, prefix: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for k in table:
+        if k not in fields:
+            where = f"{prefix}.{k}" if prefix else k
+            raise SceneError(f"{where}: unknown key (allowed: {', '.join(fields)})")
+    kwargs = {}
+    for name, f in fields.items():
+        key = f"{prefix}.{name}" if prefix else name
+        if name in table:
+            kwargs[name] = _convert(table[name], hints[name], key)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            tp = hints[name]
+            # An effect table with no keys (e.g. [effects.viscosity]) is declared by presence.
+            raise SceneError(f"{key}: missing (required, {_type_name(tp)})")
+    return cls(**kwargs)
+
+
+# ---------------------------------------------------------------------------------------------
+# Overrides: --set section.key=value
+
+
+def _parse_value(text: str) -> Any:
+    """Parse a command-line value as a TOML value; bare words are strings."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_override(tree: dict, assignment: str) -> None:
+    """Apply ``section.key=value`` (array elements by index: ``geometry.fluid.0.x=[0, 1]``)."""
+    if "=" not in assignment:
+        raise SceneError(f"--set {assignment}: expected section.key=value")
+    path, text = assignment.split("=", 1)
+    parts = [p for p in path.strip().split(".") if p]
+    if not parts:
+        raise SceneError(f"--set {assignment}: empty key")
+    node: Any = tree
+    for i, part in enumerate(parts[:-1]):
+        where = ".".join(parts[: i + 1])
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise SceneError(f"--set {path}: {where} is not an index of a {len(node)}-element array")
+            node = node[int(part)]
+        elif isinstance(node, dict):
+            node = node.setdefault(part, {})
+        else:
+            raise SceneError(f"--set {path}: {where} is a value, not a table")
+    last = parts[-1]
+    value = _parse_value(text.strip())
+    if isinstance(node, list):
+        if not last.isdigit() or int(last) >= len(node):
+            raise SceneError(f"--set {path}: {last} is not an index of a {len(node)}-element array")
+        node[int(last)] = value
+    elif isinstance(node, dict):
+        node[last] = value
+    else:
+        raise SceneError(f"--set {path}: {'.'.join(parts[:-1])} is a value, not a table")
+
+
+# ---------------------------------------------------------------------------------------------
+# Physical checks.
+
+
+def _positive(value: float, key: str) -> None:
+    if not value > 0:
+        raise SceneError(f"{key}: must be > 0, got {value!r}")
+
+
+def check_scene(s: Scene) -> None:
+    g = s.geometry
+    _positive(g.d0, "geometry.d0")
+    _positive(g.tank.length, "geometry.tank.length")
+    _positive(g.tank.height, "geometry.tank.height")
+    if g.wall_layers < 1:
+        raise SceneError(f"geometry.wall_layers: must be >= 1, got {g.wall_layers}")
+    if not g.fluid:
+        raise SceneError("geometry.fluid: at least one fluid region is required")
+    tank_box = Rectangle((0.0, g.tank.length), (0.0, g.tank.height))
+    for i, r in enumerate(g.fluid):
+        r.check(f"geometry.fluid[{i}]")
+        if not tank_box.contains(r, tol=1e-9 * g.tank.length):
+            raise SceneError(
+                f"geometry.fluid[{i}]: water outside the tank (x {list(r.x)}, y {list(r.y)} "
+                f"not within x [0, {g.tank.length}], y [0, {g.tank.height}])"
+            )
+    for i, r in enumerate(g.solid):
+        r.check(f"geometry.solid[{i}]")
+    if 4 * g.d0 > min(g.tank.length, g.tank.height):
+        raise SceneError(f"geometry.d0: {g.d0} m is too coarse for a tank {g.tank.length} x {g.tank.height} m")
+    _positive(s.fluid.density, "fluid.density")
+    if s.fluid.kinematic_viscosity < 0:
+        raise SceneError(f"fluid.kinematic_viscosity: must be >= 0, got {s.fluid.kinematic_viscosity}")
+    n = s.numerics
+    if not n.re_number_density > 1.0:
+        raise SceneError(f"numerics.re_number_density: must be > 1 (re > d0), got {n.re_number_density}")
+    if not n.re_laplacian > 1.0:
+        raise SceneError(f"numerics.re_laplacian: must be > 1 (re > d0), got {n.re_laplacian}")
+    if not 0.0 < n.beta < 1.0:
+        raise SceneError(f"numerics.beta: must be in (0, 1), got {n.beta}")
+    if n.surface not in ("density", "density_and_count"):
+        raise SceneError(f"numerics.surface: must be 'density' or 'density_and_count', got {n.surface!r}")
+    if not 0.0 < n.surface_count_ratio < 1.0:
+        raise SceneError(f"numerics.surface_count_ratio: must be in (0, 1), got {n.surface_count_ratio}")
+    if not 0.0 < n.courant <= 1.0:
+        raise SceneError(f"numerics.courant: must be in (0, 1], got {n.courant}")
+    _positive(n.dt_max, "numerics.dt_max")
+    if not 0.0 < n.source_relaxation <= 1.0:
+        raise SceneError(f"numerics.source_relaxation: must be in (0, 1], got {n.source_relaxation}")
+    if n.compressibility < 0:
+        raise SceneError(f"numerics.compressibility: must be >= 0, got {n.compressibility}")
+    if n.collision is not None:
+        if not 0.0 < n.collision.distance < 1.0:
+            raise SceneError(f"numerics.collision.distance: must be in (0, 1) d0, got {n.collision.distance}")
+        if not 0.0 <= n.collision.restitution <= 1.0:
+            raise SceneError(f"numerics.collision.restitution: must be in [0, 1], got {n.collision.restitution}")
+    if not 0.0 < n.neighbour_skin <= 2.0:
+        raise SceneError(f"numerics.neighbour_skin: must be in (0, 2], got {n.neighbour_skin}")
+    from ._pressure import PRESSURE_SOLVERS
+    from ._stages import GRADIENTS, SOURCES
+
+    if n.source not in SOURCES:
+        raise SceneError(f"numerics.source: unknown {n.source!r} (known: {', '.join(SOURCES)})")
+    if n.gradient not in GRADIENTS:
+        raise SceneError(f"numerics.gradient: unknown {n.gradient!r} (known: {', '.join(GRADIENTS)})")
+    p = n.pressure
+    if p.solver not in PRESSURE_SOLVERS:
+        raise SceneError(
+            f"numerics.pressure.solver: unknown {p.solver!r} (known: {', '.join(PRESSURE_SOLVERS)})"
+        )
+    if not 0.0 < p.rtol < 1.0:
+        raise SceneError(f"numerics.pressure.rtol: must be in (0, 1), got {p.rtol}")
+    if p.max_iterations < 1:
+        raise SceneError(f"numerics.pressure.max_iterations: must be >= 1, got {p.max_iterations}")
+    if p.on_failure not in ("stop", "warn"):
+        raise SceneError(f"numerics.pressure.on_failure: must be 'stop' or 'warn', got {p.on_failure!r}")
+    r = s.run
+    _positive(r.end_time, "run.end_time")
+    _positive(r.output_interval, "run.output_interval")
+    if r.output_interval > r.end_time:
+        raise SceneError(f"run.output_interval: {r.output_interval} s is longer than run.end_time {r.end_time} s")
+    _positive(r.checkpoint_wall_seconds, "run.checkpoint_wall_seconds")
+    from ._diagnostics import SCENE_DIAGNOSTICS
+
+    if s.scene.diagnostics not in SCENE_DIAGNOSTICS:
+        raise SceneError(
+            f"scene.diagnostics: unknown {s.scene.diagnostics!r} (known: {', '.join(SCENE_DIAGNOSTICS)})"
+        )
+    if s.effects.gravity is not None and not all(map(math.isfinite, s.effects.gravity.acceleration)):
+        raise SceneError("effects.gravity.acceleration: must be finite")
+    pe = s.effects.periodic
+    if pe is None and not g.tank.side_walls:
+        raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")
+    if pe is not None:
+        _positive(pe.length, "effects.periodic.length")
+        if pe.length < 2 * n.re_laplacian * g.d0:
+            raise SceneError("effects.periodic.length: shorter than two Laplacian radii")
+
+
+def scene_from_tree(tree: dict, source: str = "<scene>") -> Scene:
+    """Build and check a :class:`Scene` from a parsed TOML tree."""
+    try:
+        s = _build(Scene, tree, "")
+    except SceneError as e:
+        raise SceneError(f"{source}: {e}") from None
+    try:
+        check_scene(s)
+    except SceneError as e:
+        raise SceneError(f"{source}: {e}") from None
+    return s
+
+
+def read_scene_tree(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise SceneError(f"{path}: cannot read scene file ({e.strerror})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(f"{path}: not valid TOML ({e})") from None
+
+
+def load_scene(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
+    """Load a scene TOML file and apply ``section.key=value`` overrides."""
+    tree = read_scene_tree(path)
+    for o in overrides:
+        try:
+            apply_override(tree, o)
+        except SceneError as e:
+            raise SceneError(f"{path}: {e}") from None
+    return scene_from_tree(tree, str(path))
+
+
+def scene_to_tree(s: Any) -> Any:
+    """The TOML tree of a scene (dataclasses -> dicts, tuples -> lists, None omitted)."""
+    if dataclasses.is_dataclass(s):
+        out = {}
+        for f in dataclasses.fields(s):
+            v = getattr(s, f.name)
+            if v is None:
+                continue
+            out[f.name] = scene_to_tree(v)
+        return out
+    if isinstance(s, tuple):
+        return [scene_to_tree(v) for v in s]
+    return s
+
+
+def dump_toml(tree: dict) -> str:
+    """Write a scene tree as TOML (the subset scenes use: tables, arrays of tables, scalars)."""
+    lines: list[str] = []
+
+    def scalar(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, float):
+            return repr(v)
+        if isinstance(v, list):
+            return "[" + ", ".join(scalar(x) for x in v) + "]"
+        return str(v)
+
+    def is_table_array(v: Any) -> bool:
+        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+    def emit(table: dict, prefix: str) -> None:
+        plain = {k: v for k, v in table.items() if not isinstance(v, dict) and not is_table_array(v)}
+        if prefix and (plain or not any(isinstance(v, dict) or is_table_array(v) for v in table.values())):
+            lines.append(f"[{prefix}]")
+        for k, v in plain.items():
+            lines.append(f"{k} = {scalar(v)}")
+        if plain or prefix:
+            lines.append("")
+        for k, v in table.items():
+            name = f"{prefix}.{k}" if prefix else k
+            if isinstance(v, dict):
+                emit(v, name)
+            elif is_table_array(v):
+                for item in v:
+                    lines.append(f"[[{name}]]")
+                    for kk, vv in item.items():
+                        lines.append(f"{kk} = {scalar(vv)}")
+                    lines.append("")
+
+    emit(tree, "")
+    return "\n".join(lines)

@@ -1,0 +1,492 @@
+"""The MPS simulation: owns the state, the step (named stages), the loop, outputs and checkpoints.
+
+One step (Koshizuka & Oka 1996; seed 2.(2)):
+  predict         u* = u + dt sum(effects' accelerations),  r* = r + dt u*      (seed eqs. (8)-(9))
+  detect surface  n*_i = sum w(|r*_ij|),  free surface where n*_i < beta n0      (seed eqs. (5), (15))
+  solve pressure  sum w (p_i - p_j) = (lambda n0_lap rho / (2 d dt^2)) (n*_i - n0)/n0  (seed eq. (13))
+  correct         u' = -(dt/rho) <grad p>,  u = u* + u',  r = r* + dt u'        (seed eqs. (3), (10))
+with dt = min(alpha_dt d0 / v_max, dt_max) (seed eq. (14)).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from . import _kernels as K
+from ._diagnostics import SCENE_DIAGNOSTICS, common
+from ._effects import build_effects
+from ._geometry import build_particles, inside_solid
+from ._neighbours import NeighbourList
+from ._output import RunDirectory
+from ._pressure import solve_pressure
+from ._scene import Scene, dump_toml, load_scene, scene_to_tree
+
+
+class SimulationError(RuntimeError):
+    """The run cannot go on (a pressure solve failed, a value became non-finite)."""
+
+
+@dataclass(frozen=True)
+class Constants:
+    """Model constants of a scene (lengths in m): radii, n0 and lambda of the initial lattice."""
+
+    d0: float
+    re_nd: float
+    re_lap: float
+    n0_nd: float
+    n0_lap: float
+    lambda_lap: float
+    count0: int
+    """Neighbours within re_nd of a fully surrounded lattice particle."""
+    dim: int = 2
+
+    @classmethod
+    def of(cls, scene: Scene) -> "Constants":
+        d0 = scene.geometry.d0
+        rn, rl = scene.numerics.re_number_density, scene.numerics.re_laplacian
+        n0_nd, _, count0 = K.lattice_constants(rn)
+        n0_lap, lam, _ = K.lattice_constants(rl)
+        return cls(d0, rn * d0, rl * d0, n0_nd, n0_lap, lam * d0 * d0, count0)
+
+
+class Simulation:
+    """A scene's particles advanced step by step; ``run`` loops to the scene's end time."""
+
+    def __init__(self, scene: Scene, out: str | Path | None = None, progress: bool = False, log=None):
+        self.scene = scene
+        self.consts = Constants.of(scene)
+        self.d0 = self.consts.d0
+        self.particles = build_particles(scene)
+        P = self.particles
+        self.n_fluid, self.n_solve, self.n_total = P.n_fluid, P.n_solve, P.n
+        self.pos = P.pos.copy()
+        self.vel = np.zeros_like(self.pos)
+        self.p = np.zeros(self.n_total)
+        self.n = np.zeros(self.n_total)
+        self.status = np.zeros(self.n_solve, np.int8)
+        self.t = 0.0
+        self.steps = 0
+        self.collisions = 0
+        self.effects = build_effects(scene, self.consts)
+        self.accelerations = [e for e in self.effects if e.stage == "predict"]
+        self.boundaries = [e for e in self.effects if e.stage == "boundary"]
+        periodic = next((e for e in self.boundaries if e.name == "periodic"), None)
+        num = scene.numerics
+        self.neighbours = NeighbourList(
+            cutoff=max(self.consts.re_nd, self.consts.re_lap),
+            skin=num.neighbour_skin * self.d0,
+            n_rows=self.n_solve,
+            n_moving=self.n_fluid,
+            translation=None if periodic is None else periodic.translation,
+        )
+        if periodic is not None:
+            self.neighbours.set_periodic_span(periodic.x0, periodic.length)
+        self.min_gradient = num.gradient == "min_pressure"
+        self._min_count = (
+            int(math.ceil(num.surface_count_ratio * self.consts.count0)) if num.surface == "density_and_count" else 0
+        )
+        self.grad_coeff = self.consts.dim / self.consts.n0_nd
+        self.scene_diagnostics = SCENE_DIAGNOSTICS[scene.scene.diagnostics]
+        self.timers: dict[str, list[float]] = {}
+        self.ppe = {"solves": 0, "iterations": 0, "max_iterations": 0, "max_residual": 0.0, "failures": 0}
+        self._ppe_since_output = [0, 0]  # iterations, solves
+        self.rows: list[dict] = []
+        self.frames: list = []
+        self.out = RunDirectory(out) if out is not None else None
+        self.progress = progress
+        self.log = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
+        self.output_index = 0
+        self.wall_time = 0.0
+        self.first_step_wall = None
+        self._dt_last = 0.0
+        self._force_rebuild = False
+        self._last_checkpoint_wall = time.perf_counter()
+        self.neighbours.update(self.pos)
+        K.number_density(self.pos, *self.neighbours.arrays, self.n_solve, self.consts.re_nd, self.n)
+
+    # ---------------------------------------------------------------------------------------
+    def plan(self) -> list[str]:
+        """The assembled step, as the log prints it: only declared effects appear."""
+        num = self.scene.numerics
+        c = self.consts
+        lines = [
+            f"particles: {self.n_fluid} fluid, {self.particles.n_wall} wall, {self.particles.n_dummy} dummy "
+            f"(d0 = {c.d0:g} m)",
+            f"constants: n0 = {c.n0_nd:.4f} (re = {num.re_number_density:g} d0), n0_lap = {c.n0_lap:.4f}, "
+            f"lambda = {c.lambda_lap / c.d0**2:.4f} d0^2 (re = {num.re_laplacian:g} d0)",
+            "predict: " + (", ".join(e.describe() for e in self.accelerations) or "no acceleration effects"),
+            f"detect surface: n* < {num.beta:g} n0"
+            + (f" and fewer than {self._min_count} neighbours within re" if self._min_count else ""),
+            f"pressure source: {num.source} (gamma = {num.source_relaxation:g})"
+            + (f", compressibility {num.compressibility:g} 1/Pa" if num.compressibility else ""),
+            f"solve pressure: {num.pressure.solver}, rtol {num.pressure.rtol:g}, max {num.pressure.max_iterations} "
+            f"iterations, warm start{', negative pressure clipped' if num.clip_negative_pressure else ''}",
+            f"correct: gradient {num.gradient}" + (" with correction matrix (GC)" if num.gradient_correction else ""),
+            "stabilisation: "
+            + (f"collision below {num.collision.distance:g} d0, restitution {num.collision.restitution:g}"
+               if num.collision else "none"),
+            f"time step: dt = min({num.courant:g} d0 / v_max, {num.dt_max:g} s)",
+        ]
+        for b in self.boundaries:
+            lines.append("boundary: " + b.describe())
+        return lines
+
+    @contextmanager
+    def _timed(self, name: str):
+        t0 = time.perf_counter()
+        yield
+        rec = self.timers.setdefault(name, [0.0, 0])
+        rec[0] += time.perf_counter() - t0
+        rec[1] += 1
+
+    def escaped_mask(self) -> np.ndarray:
+        """Fluid particles outside the tank interior and not inside a solid (gone over a wall)."""
+        pos = self.pos[: self.n_fluid]
+        b = self.particles.interior
+        outside = (pos[:, 0] < b.x0) | (pos[:, 0] > b.x1) | (pos[:, 1] < b.y0)
+        return outside & ~inside_solid(pos, self.particles.solids)
+
+    def nominal_dt(self) -> float:
+        """Seed eq. (14): dt = min(alpha_dt d0 / v_max, dt_max)."""
+        num = self.scene.numerics
+        v = self.vel[: self.n_fluid]
+        vmax = math.sqrt(float((v * v).sum(axis=1).max())) if self.n_fluid else 0.0
+        if vmax == 0.0:
+            return num.dt_max
+        return min(num.courant * self.d0 / vmax, num.dt_max)
+
+    # ---------------------------------------------------------------------------------------
+    # The four stages.
+
+    def _update_neighbours(self) -> None:
+        with self._timed("neighbours"):
+            self.neighbours.update(self.pos, force=self._force_rebuild)
+            self._force_rebuild = False
+
+    def predict(self, dt: float) -> None:
+        nf = self.n_fluid
+        if any(getattr(e, "needs_neighbours", False) for e in self.accelerations):
+            self._update_neighbours()
+        with self._timed("predict"):
+            acc = np.zeros((nf, 2))
+            for eff in self.accelerations:
+                with self._timed(f"effect.{eff.name}"):
+                    eff.accelerate(self, acc)
+            self.vel[:nf] += dt * acc
+            self.pos[:nf] += dt * self.vel[:nf]
+            self._wrap()
+        col = self.scene.numerics.collision
+        if col is not None:
+            self._update_neighbours()
+            with self._timed("collision"):
+                self.collisions += K.collide(
+                    self.pos, self.vel, *self.neighbours.arrays, nf, self.n_solve,
+                    col.distance * self.d0, col.restitution, dt,
+                )
+
+    def detect_surface(self) -> None:
+        self._update_neighbours()
+        with self._timed("detect_surface"):
+            num = self.scene.numerics
+            K.number_density(self.pos, *self.neighbours.arrays, self.n_solve, self.consts.re_nd, self.n)
+            K.ppe_status(
+                self.pos, *self.neighbours.arrays, self.n_fluid, self.n_solve, self.n,
+                num.beta * self.consts.n0_nd, self.consts.re_nd, self._min_count, self.consts.re_lap, self.status,
+            )
+
+    def solve_pressure(self, dt: float) -> None:
+        num = self.scene.numerics
+        c = self.consts
+        with self._timed("ppe_assembly"):
+            unknown = self.status == K.UNKNOWN
+            unknown_of = np.cumsum(unknown) - 1
+            n_unknown = int(unknown.sum())
+            scale = c.lambda_lap * c.n0_lap * self.scene.fluid.density / (2 * c.dim * dt * dt)
+            source = num.source_relaxation * (self.n[: self.n_solve] - c.n0_nd) / c.n0_nd
+            if num.source == "mixed":
+                div = np.empty(self.n_solve)
+                K.velocity_divergence(
+                    self.pos, self.vel, *self.neighbours.arrays, self.n_solve, self.n_solve, c.re_nd,
+                    self.grad_coeff, div,
+                )
+                source -= dt * div
+            indptr, indices, data, b = K.assemble_ppe(
+                self.pos, *self.neighbours.arrays, self.n_solve, self.status, unknown_of, n_unknown,
+                source, c.re_lap, scale, scale * num.compressibility,
+            )
+            x = self.p[: self.n_solve][unknown]  # warm start from the last pressure
+        with self._timed("ppe_solve"):
+            pr = num.pressure
+            res = solve_pressure(pr.solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations)
+        st = self.ppe
+        st["solves"] += 1
+        st["iterations"] += res.iterations
+        st["max_iterations"] = max(st["max_iterations"], res.iterations)
+        st["max_residual"] = max(st["max_residual"], res.residual)
+        self._ppe_since_output[0] += res.iterations
+        self._ppe_since_output[1] += 1
+        self.last_solve = res
+        if not res.converged:
+            st["failures"] += 1
+            msg = (
+                f"pressure solve did not converge at step {self.steps + 1}, t = {self.t:.6g} s: "
+                f"residual {res.residual:.3g} > rtol {pr.rtol:g} after {res.iterations} iterations "
+                f"({pr.solver}, {n_unknown} unknowns)"
+            )
+            if pr.on_failure == "stop":
+                raise SimulationError(msg)
+            self.log("warning: " + msg)
+        self.p[:] = 0.0
+        self.p[: self.n_solve][unknown] = x
+        if num.clip_negative_pressure:
+            np.maximum(self.p, 0.0, out=self.p)
+
+    def correct(self, dt: float) -> None:
+        nf = self.n_fluid
+        with self._timed("correct"):
+            grad = np.empty((nf, 2))
+            K.pressure_gradient(
+                self.pos, *self.neighbours.arrays, nf, self.n_solve, self.p, self.consts.re_nd,
+                self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
+            )
+            du = (-dt / self.scene.fluid.density) * grad
+            self.vel[:nf] += du
+            self.pos[:nf] += dt * du
+            self._wrap()
+
+    def _wrap(self) -> None:
+        for b in self.boundaries:
+            if b.wrap(self.pos, self.n_fluid):
+                self._force_rebuild = True
+
+    def step(self, dt: float) -> None:
+        self.predict(dt)
+        self.detect_surface()
+        self.solve_pressure(dt)
+        self.correct(dt)
+        self.t += dt
+        self.steps += 1
+        self._dt_last = dt
+        if not np.isfinite(self.pos[: self.n_fluid]).all() or not np.isfinite(self.vel[: self.n_fluid]).all():
+            raise SimulationError(f"non-finite particle position or velocity at step {self.steps}, t = {self.t:.6g} s")
+
+    # ---------------------------------------------------------------------------------------
+    # Outputs.
+
+    def output_times(self) -> np.ndarray:
+        r = self.scene.run
+        k = int(math.floor(r.end_time / r.output_interval + 1e-9))
+        times = [i * r.output_interval for i in range(k + 1)]
+        if r.end_time - times[-1] > 1e-9 * r.end_time:
+            times.append(r.end_time)
+        return np.array(times)
+
+    def record(self) -> dict:
+        its, solves = self._ppe_since_output
+        row = {
+            "t": self.t,
+            "dt": self._dt_last,
+            "steps": self.steps,
+            "ppe_iterations": its / solves if solves else 0.0,
+            "ppe_residual": self.last_solve.residual if solves else 0.0,
+            "neighbour_builds": self.neighbours.builds,
+        }
+        row.update(common(self))
+        row.update(self.scene_diagnostics(self))
+        self._ppe_since_output = [0, 0]
+        self.rows.append(row)
+        if self.out is not None:
+            self.out.write_series(self.rows)
+            if self.scene.run.frames:
+                self._write_frame()
+        return row
+
+    def _write_frame(self) -> None:
+        n = self.n_total
+        vel3 = np.zeros((n, 3))
+        vel3[:, :2] = self.vel
+        surface = np.zeros(n, np.int8)
+        surface[: self.n_solve] = self.status == K.DIRICHLET
+        data = {
+            "velocity": vel3,
+            "pressure": self.p.copy(),
+            "number_density": self.n.copy(),
+            "kind": self.particles.kind.astype(np.int32),
+            "free_surface": surface.astype(np.int32),
+        }
+        self.frames = self.out.write_frame(self.output_index, self.t, self.pos, data, self.frames)
+
+    def summary(self, status: str) -> dict:
+        measured = sum(v[0] for k, v in self.timers.items() if k in _STEP_TIMERS)
+        steps_timed = max(self.steps - 1, 0)
+        step_wall = self.wall_time - (self.first_step_wall or 0.0)
+        pss = self.n_solve * steps_timed / step_wall if step_wall > 0 else None
+        shares = {k: v[0] / measured for k, v in self.timers.items() if k in _STEP_TIMERS and measured > 0}
+        st = self.ppe
+        return {
+            "scene": self.scene.name,
+            "status": status,
+            "plan": self.plan(),
+            "effects": self.scene.effects.declared(),
+            "particles": {
+                "fluid": self.n_fluid,
+                "wall": self.particles.n_wall,
+                "dummy": self.particles.n_dummy,
+                "solved": self.n_solve,
+            },
+            "d0": self.d0,
+            "t": self.t,
+            "steps": self.steps,
+            "wall_time_s": self.wall_time,
+            "first_step_wall_s": self.first_step_wall,
+            "particle_steps_per_second": pss,
+            "particle_steps_note": "fluid + wall particles per step, first step (numba compile) excluded",
+            "ms_per_step": 1e3 * step_wall / steps_timed if steps_timed else None,
+            "time_shares": shares,
+            "timers": {k: {"seconds": v[0], "calls": v[1]} for k, v in self.timers.items()},
+            "numba_threads": numba.get_num_threads(),
+            "ppe": {
+                "solver": self.scene.numerics.pressure.solver,
+                "rtol": self.scene.numerics.pressure.rtol,
+                "solves": st["solves"],
+                "mean_iterations": st["iterations"] / st["solves"] if st["solves"] else 0.0,
+                "max_iterations": st["max_iterations"],
+                "max_residual": st["max_residual"],
+                "failures": st["failures"],
+            },
+            "neighbour_builds": self.neighbours.builds,
+            "diagnostics": self.rows[-1] if self.rows else {},
+            "max_wall_penetrations": max((r["wall_penetrations"] for r in self.rows), default=0),
+            "max_escaped": max((r["escaped"] for r in self.rows), default=0),
+        }
+
+    # ---------------------------------------------------------------------------------------
+    # Checkpoints.
+
+    def checkpoint(self) -> None:
+        if self.out is None:
+            return
+        arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status}
+        meta = {
+            "t": self.t,
+            "steps": self.steps,
+            "output_index": self.output_index,
+            "rows": self.rows,
+            "frames": self.frames,
+            "timers": self.timers,
+            "ppe": self.ppe,
+            "wall_time": self.wall_time,
+            "first_step_wall": self.first_step_wall,
+            "dt_last": self._dt_last,
+            "builds": self.neighbours.builds,
+            "n_total": self.n_total,
+        }
+        self.out.write_checkpoint(arrays, meta)
+        # Rebuild the neighbour list here, as a resumed run does: resumed = uninterrupted, bit for bit.
+        self._force_rebuild = True
+        self._last_checkpoint_wall = time.perf_counter()
+
+    @classmethod
+    def resume(cls, out: str | Path, progress: bool = False, log=None) -> "Simulation":
+        rd = RunDirectory(out)
+        scene_path = rd.path / rd.SCENE
+        if not scene_path.exists():
+            raise FileNotFoundError(f"{scene_path}: not a run directory (no scene.toml)")
+        scene = load_scene(scene_path)
+        sim = cls(scene, out=out, progress=progress, log=log)
+        arrays, meta = rd.read_checkpoint()
+        if meta["n_total"] != sim.n_total:
+            raise SimulationError(f"{rd.path / rd.CHECKPOINT}: particle count does not match scene.toml")
+        for k in ("pos", "vel", "p", "n", "status"):
+            getattr(sim, k)[...] = arrays[k]
+        sim.t, sim.steps, sim.output_index = meta["t"], meta["steps"], meta["output_index"]
+        sim.rows, sim.frames = meta["rows"], [tuple(f) for f in meta["frames"]]
+        sim.timers, sim.ppe = meta["timers"], meta["ppe"]
+        sim.wall_time, sim.first_step_wall = meta["wall_time"], meta["first_step_wall"]
+        sim._dt_last = meta["dt_last"]
+        sim.neighbours.builds = meta["builds"]
+        sim._force_rebuild = True
+        return sim
+
+    # ---------------------------------------------------------------------------------------
+    # The loop.
+
+    def run(self, until: float | None = None) -> dict:
+        """Advance to the scene's end time (or to the output time ``until``, then checkpoint and
+        return).  Output rows land exactly on the output times: the steps of each output interval
+        are made equal, none longer than the nominal dt."""
+        times = self.output_times()
+        end = self.scene.run.end_time if until is None else min(until, self.scene.run.end_time)
+        if self.out is not None and self.output_index == 0 and not self.rows:
+            self.out.write_scene(dump_toml(scene_to_tree(self.scene)))
+            for line in self.plan():
+                self.log("plan | " + line)
+        if self.output_index == 0 and not self.rows:
+            self.record()
+            self.output_index = 1
+        bar = None
+        if self.progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=self.scene.run.end_time, initial=self.t, unit="s", unit_scale=False,
+                       bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]",
+                       file=sys.stderr, desc=self.scene.name)
+        status = "running"
+        wall0 = time.perf_counter()
+        wall_base = self.wall_time
+        last_post = wall0
+        steps0 = self.steps
+        try:
+            while self.output_index < len(times) and times[self.output_index] <= end + 1e-12:
+                t_next = float(times[self.output_index])
+                rem = t_next - self.t
+                if rem > 1e-12 * max(t_next, 1.0):
+                    k = math.ceil(rem / self.nominal_dt() - 1e-9)
+                    dt = rem / max(k, 1)
+                    self.step(dt)
+                    if k <= 1:
+                        self.t = t_next
+                    self.wall_time = wall_base + time.perf_counter() - wall0
+                    if self.first_step_wall is None:
+                        self.first_step_wall = self.wall_time
+                    if bar is not None:
+                        bar.update(dt)
+                        now = time.perf_counter()
+                        if now - last_post > 0.5:
+                            bar.set_postfix_str(f"{(self.steps - steps0) / (now - wall0):.0f} steps/s", refresh=False)
+                            last_post = now
+                    if k > 1:
+                        continue
+                self.t = t_next
+                self.record()
+                self.output_index += 1
+                if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
+                    self.checkpoint()
+            status = "completed" if self.output_index >= len(times) else "running"
+        except SimulationError as e:
+            status = f"failed: {e}"
+            raise
+        except KeyboardInterrupt:
+            status = "interrupted"
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+            self.wall_time = wall_base + time.perf_counter() - wall0
+            if self.out is not None:
+                if status in ("running", "interrupted", "completed"):
+                    self.checkpoint()
+                self.out.write_summary(self.summary(status))
+        return self.summary(status)
+
+
+_STEP_TIMERS = ("neighbours", "predict", "collision", "detect_surface", "ppe_assembly", "ppe_solve", "correct")
+

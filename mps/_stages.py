@@ -1,0 +1,19 @@
+"""Registries of the numerical options each named stage of a step takes.
+
+Stages of one step (Koshizuka & Oka; seed 2.(2)): predict (explicit effects, seed eqs. (8)-(9)),
+detect surface (seed eq. (15)), solve pressure (PPE, seed eq. (13)), correct (seed eq. (10)).
+"""
+
+from __future__ import annotations
+
+GRADIENTS: dict[str, str] = {
+    # name -> what p_hat_i is in <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2
+    "min_pressure": "p_hat_i = min(p_i, p_j within re) (Koshizuka & Oka; always repulsive)",
+    "seed": "p_hat_i = p_i (seed eq. (3))",
+}
+
+SOURCES: dict[str, str] = {
+    # name -> the dimensionless PPE source s_i in <lap p>_i = -(rho/dt^2) s_i
+    "density": "s = gamma (n* - n0)/n0 (seed eq. (13); gamma = source_relaxation)",
+    "mixed": "s = gamma (n* - n0)/n0 - dt <div u*> (Tanaka & Masunaga 2010; Lee et al. 2011)",
+}

@@ -1,0 +1,59 @@
+"""Only the effects a scene declares are built and called."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mps import EFFECTS, Simulation
+from mps import _kernels as K
+from mps._scene import Effects
+
+from .conftest import scene
+
+
+def test_scene_without_viscosity_makes_no_viscosity_call(monkeypatch, small_dam_break):
+    s = small_dam_break
+    s = dataclasses.replace(s, effects=Effects(gravity=s.effects.gravity))  # gravity alone
+
+    def forbidden(*args):
+        raise AssertionError("viscous_acceleration called for a scene without viscosity")
+
+    monkeypatch.setattr(K, "viscous_acceleration", forbidden)
+    sim = Simulation(s)
+    assert all(e.name != "viscosity" for e in sim.effects)
+    assert not any("viscosity" in line for line in sim.plan())
+    for _ in range(5):
+        sim.step(sim.nominal_dt())
+    assert "effect.viscosity" not in sim.timers
+    assert sim.timers["effect.gravity"][1] == 5
+
+
+def test_declared_viscosity_is_called(small_dam_break):
+    sim = Simulation(small_dam_break)
+    for _ in range(3):
+        sim.step(sim.nominal_dt())
+    assert sim.timers["effect.viscosity"][1] == 3
+    assert any("viscosity" in line for line in sim.plan())
+
+
+def test_no_effects_no_motion():
+    s = scene("still_tank", "geometry.d0=0.02", "run.frames=false")
+    s = dataclasses.replace(s, effects=Effects())
+    sim = Simulation(s)
+    p0 = sim.pos.copy()
+    for _ in range(5):
+        sim.step(sim.nominal_dt())
+    assert sim.effects == [] and np.array_equal(sim.pos, p0)
+    assert not any(k.startswith("effect.") for k in sim.timers)
+
+
+@pytest.mark.parametrize("name", sorted(EFFECTS))
+def test_every_registered_effect_describes_itself(name):
+    s = scene("still_tank", "geometry.d0=0.02", "geometry.tank.side_walls=false",
+              "effects.periodic={x0=0.0,length=0.4,drop=0.0}")
+    sim = Simulation(s)
+    eff = [e for e in sim.effects if e.name == name]
+    assert eff and eff[0].describe()

@@ -1,0 +1,59 @@
+"""Pressure solvers, parametrised over the registry: every solver is tested by construction."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mps import PRESSURE_SOLVERS
+from mps import _kernels as K
+from mps._neighbours import NeighbourList
+from mps._pressure import solve_pressure
+
+
+def ppe_system(n=24, d0=0.01, seed=0):
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    rng = np.random.default_rng(seed)
+    pos = (np.column_stack([i.ravel(), j.ravel()]) + 0.5) * d0 + rng.normal(scale=0.05 * d0, size=(n * n, 2))
+    pos = np.ascontiguousarray(pos)
+    nl = NeighbourList(cutoff=4.1 * d0, skin=0.5 * d0, n_rows=len(pos), n_moving=len(pos))
+    nl.build(pos)
+    nd = np.empty(len(pos))
+    K.number_density(pos, *nl.arrays, len(pos), 2.1 * d0, nd)
+    n0, _, _ = K.lattice_constants(2.1)
+    status = np.zeros(len(pos), np.int8)
+    K.ppe_status(pos, *nl.arrays, len(pos), len(pos), nd, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
+    unknown = status == K.UNKNOWN
+    src = (nd - n0) / n0
+    return K.assemble_ppe(pos, *nl.arrays, len(pos), status, np.cumsum(unknown) - 1, int(unknown.sum()),
+                          src, 4.1 * d0, 1e5, 0.0)
+
+
+@pytest.mark.parametrize("name", sorted(PRESSURE_SOLVERS))
+def test_solver_matches_direct_solution(name):
+    indptr, indices, data, b = ppe_system()
+    exact = np.zeros_like(b)
+    solve_pressure("direct", indptr, indices, data, b, exact, 1e-10, 10)
+    x = np.zeros_like(b)
+    res = solve_pressure(name, indptr, indices, data, b, x, 1e-8, 5000)
+    assert res.converged and res.residual <= 1e-7
+    # rtol 1e-8 on a system with condition number ~1e3: the answer agrees to ~1e-5 relative.
+    assert np.linalg.norm(x - exact) <= 1e-4 * np.linalg.norm(exact)
+
+
+@pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
+def test_warm_start_needs_fewer_iterations(name):
+    indptr, indices, data, b = ppe_system()
+    cold = np.zeros_like(b)
+    r_cold = solve_pressure(name, indptr, indices, data, b, cold, 1e-8, 5000)
+    warm = cold * (1 + 1e-4)  # the last step's pressure: close to the answer
+    r_warm = solve_pressure(name, indptr, indices, data, b, warm, 1e-8, 5000)
+    assert r_warm.iterations < r_cold.iterations
+
+
+@pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
+def test_unconverged_solve_is_reported(name):
+    indptr, indices, data, b = ppe_system()
+    x = np.zeros_like(b)
+    res = solve_pressure(name, indptr, indices, data, b, x, 1e-12, 1)
+    assert not res.converged and res.residual > 1e-11

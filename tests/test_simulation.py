@@ -1,0 +1,125 @@
+"""Whole runs at small particle counts: dam break against Martin & Moyce, still tank, outputs, resume."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import meshio
+import numpy as np
+import pytest
+
+from mps import Simulation, front_error
+
+from .conftest import ROOT, SCENES, scene
+
+A = 0.146  # m, column width of scenes/dam_break.toml
+
+
+@pytest.fixture(scope="module")
+def dam_break_run():
+    """The dam break at a/16 (16 x 32 fluid particles) through the impact on the far wall (T = 5.2)."""
+    s = scene("dam_break", "geometry.d0=0.009125", "run.frames=false", "run.end_time=0.45")
+    sim = Simulation(s)
+    summary = sim.run()
+    return sim, summary
+
+
+def test_dam_break_front_follows_martin_moyce(dam_break_run):
+    sim, _ = dam_break_run
+    t = np.array([r["t"] for r in sim.rows])
+    x = np.array([r["front_x"] for r in sim.rows])
+    raw = front_error(t, x, A)
+    shifted = front_error(t, x, A, shift=0.175)
+    assert raw["points"] >= 10
+    # Standard MPS runs ahead of the experiment (Koshizuka & Oka: Z(2) = 2.63 against 2.35 measured,
+    # i.e. +0.28); the gate's late opening accounts for ~0.1-0.2 in T, ~0.3 in Z at the front's speed.
+    # At a/16 the front is resolved to +-0.06 a.  Raw RMS within 0.35 a, with the stated shift 0.2 a.
+    assert raw["rms"] < 0.35, raw
+    assert shifted["rms"] < 0.2, shifted
+    # The front must run ahead, never behind, of the measurement (ideal release): a sign check.
+    assert np.mean(np.array(raw["Z_sim"]) - np.array(raw["Z_measured"])) > 0
+
+
+def test_dam_break_through_impact_stays_sound(dam_break_run):
+    sim, summary = dam_break_run
+    assert summary["status"] == "completed"
+    # The front reaches the far wall (x = 4a) and the run goes on past the impact.
+    assert max(r["front_x"] for r in sim.rows) > 3.9 * A
+    assert all(r["n_fluid"] == sim.n_fluid for r in sim.rows)
+    assert summary["max_wall_penetrations"] == 0
+    assert summary["max_escaped"] == 0
+    assert np.isfinite(sim.pos).all() and np.isfinite(sim.p).all()
+    assert summary["ppe"]["failures"] == 0 and summary["ppe"]["max_residual"] <= 10 * 1e-6
+    # Energy: the water cannot gain energy; kinetic energy stays below the potential energy released.
+    g, rho, d0 = 9.81, 1000.0, sim.d0
+    ke_max = max(r["kinetic_energy"] for r in sim.rows)
+    pe_column = rho * g * (A * 2 * A) * A  # m g h_cm per unit depth, h_cm = a
+    assert ke_max < pe_column
+
+
+def test_still_tank_stays_at_rest_with_hydrostatic_pressure():
+    s = scene("still_tank", "geometry.d0=0.02", "run.end_time=0.5", "run.frames=false")
+    sim = Simulation(s)
+    summary = sim.run()
+    last = sim.rows[-1]
+    h = 0.2
+    # Spurious speeds: bounded by 5 % of the shallow-water wave speed sqrt(g h) = 1.4 m/s.
+    assert max(r["max_speed"] for r in sim.rows) < 0.05 * math.sqrt(9.81 * h)
+    # Layer-mean pressure follows rho g (h - y) within 10 % of rho g h (standard MPS pressure is
+    # noisy particle by particle; layer means average 10 particles).
+    assert last["hydrostatic_error"] < 0.10
+    assert abs(last["mean_pressure_ratio"] - 1.0) < 0.05
+    assert summary["ppe"]["failures"] == 0
+
+
+def test_run_directory_outputs(tmp_path):
+    s = scene("dam_break", "geometry.d0=0.0146", "run.end_time=0.05", "run.output_interval=0.01")
+    sim = Simulation(s, out=tmp_path)
+    sim.run()
+    rows = list(csv.DictReader(open(tmp_path / "series.csv")))
+    assert len(rows) == 6
+    for col in ("t", "dt", "steps", "n_fluid", "max_speed", "kinetic_energy", "ppe_iterations", "front_x",
+                "column_height"):
+        assert col in rows[0]
+    assert [float(r["t"]) for r in rows] == pytest.approx([0, 0.01, 0.02, 0.03, 0.04, 0.05])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["steps"] == sim.steps
+    assert summary["particles"]["fluid"] == sim.n_fluid and summary["plan"]
+    pvd = (tmp_path / "frames.pvd").read_text()
+    assert pvd.count("<DataSet") == 6
+    m = meshio.read(tmp_path / "frames" / "frame_00005.vtu")
+    assert m.points.shape == (sim.n_total, 3)
+    assert {"velocity", "pressure", "number_density", "kind", "free_surface"} <= set(m.point_data)
+    assert (tmp_path / "scene.toml").exists() and (tmp_path / "checkpoint.npz").exists()
+    assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporaries
+
+
+def test_resume_continues_bit_for_bit(tmp_path):
+    over = ("geometry.d0=0.0146", "run.end_time=0.06", "run.output_interval=0.01", "run.frames=false")
+    full = Simulation(scene("dam_break", *over))
+    full.run()
+    part = Simulation(scene("dam_break", *over, "run.checkpoint_wall_seconds=1e-9"), out=tmp_path)
+    part.run(until=0.03)
+    resumed = Simulation.resume(tmp_path)
+    assert resumed.t == pytest.approx(0.03) and resumed.steps == part.steps
+    resumed.run()
+    assert resumed.steps == full.steps
+    assert np.array_equal(resumed.pos, full.pos) and np.array_equal(resumed.vel, full.vel)
+    rows = list(csv.DictReader(open(tmp_path / "series.csv")))
+    assert len(rows) == 7
+
+
+def test_cli_run_and_refuses_to_overwrite(tmp_path):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "mps", "run", str(SCENES / "dam_break.toml"), "--set", "geometry.d0=0.0146",
+           "--set", "run.end_time=0.02", "--out", str(out)]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "plan | predict: gravity" in r.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert again.returncode == 2 and "--resume" in again.stderr
