@@ -213,7 +213,7 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
 
 
 @njit(cache=True, parallel=True)
-def assemble_ppe(pos, images, start, nbr, img, n_solve, status, unknown_of, n_unknown, source, re_lap, rhs_coeff, diag_shift):
+def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
     """The pressure Poisson equation as a symmetric positive definite CSR system A p = b.
 
     Koshizuka & Oka's PPE <lap p>_i = -(rho/dt^2) s_i (the seed's eq. (13) with the sign the method
@@ -222,36 +222,39 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, unknown_of, n_un
     sum_j w_ij (p_i - p_j) = rhs_coeff s_i, rhs_coeff = lambda n0_lap rho / (2 d dt^2).
     Dirichlet neighbours (p = 0) add to the diagonal only; inactive walls and dummies are left out.
     ``diag_shift`` adds artificial compressibility: lambda n0_lap rho kappa / (2 d dt^2).
+    One row per fluid and wall particle, so the size never changes: a particle that is not UNKNOWN
+    has the row p_i = 0 (identity, decoupled), which lets a preconditioner outlive one step.
     """
-    counts = np.zeros(n_unknown + 1, np.int64)
+    counts = np.zeros(n_solve + 1, np.int64)
+    r2max = re_lap * re_lap
     for i in prange(n_solve):
-        if status[i] != UNKNOWN:
-            continue
-        xi = pos[i, 0]
-        yi = pos[i, 1]
         c = 1
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if j >= n_solve or status[j] != UNKNOWN:
-                continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
-            if dx * dx + dy * dy < re_lap * re_lap:
-                c += 1
-        counts[unknown_of[i] + 1] = c
+        if status[i] == UNKNOWN:
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if j >= n_solve or status[j] != UNKNOWN:
+                    continue
+                dx = pos[j, 0] + images[img[k], 0] - xi
+                dy = pos[j, 1] + images[img[k], 1] - yi
+                if dx * dx + dy * dy < r2max:
+                    c += 1
+        counts[i + 1] = c
     indptr = np.cumsum(counts)
     indices = np.empty(indptr[-1], np.int32)
     data = np.empty(indptr[-1], np.float64)
-    b = np.empty(n_unknown, np.float64)
+    b = np.zeros(n_solve, np.float64)
     for i in prange(n_solve):
+        q = indptr[i]
+        indices[q] = i
         if status[i] != UNKNOWN:
+            data[q] = 1.0
             continue
-        row = unknown_of[i]
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        q = indptr[row]
         diag_at = q
         q += 1
+        xi = pos[i, 0]
+        yi = pos[i, 1]
         diag = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
@@ -263,12 +266,11 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, unknown_of, n_un
             if w > 0.0:
                 diag += w
                 if status[j] == UNKNOWN:
-                    indices[q] = unknown_of[j]
+                    indices[q] = j
                     data[q] = -w
                     q += 1
-        indices[diag_at] = row
         data[diag_at] = diag + diag_shift
-        b[row] = rhs_coeff * source[i]
+        b[i] = rhs_coeff * source[i]
     return indptr, indices, data, b
 
 

@@ -1,13 +1,14 @@
 """Pressure-solver registry: each solves the SPD PPE system A p = b from a warm start.
 
-Every solver returns a :class:`SolveResult`; the residual reported is the *true* relative residual
-||b - A p|| / ||b|| recomputed after the solve, so a solver cannot pass off an unconverged answer.
+A solver is a class; the simulation keeps one instance for the whole run, so a solver may carry
+state from step to step (the AMG hierarchy).  Every solve is checked afterwards: the residual
+reported is the *true* relative residual ||b - A p|| / ||b||, recomputed, so a solver cannot pass
+off an unconverged answer.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -23,23 +24,16 @@ class SolveResult:
     converged: bool
 
 
-SolverFn = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float, int], int]
-PRESSURE_SOLVERS: dict[str, SolverFn] = {}
+PRESSURE_SOLVERS: dict[str, type] = {}
 
 
 def register(name: str):
-    def deco(fn: SolverFn) -> SolverFn:
-        PRESSURE_SOLVERS[name] = fn
-        return fn
+    def deco(cls: type) -> type:
+        cls.name = name
+        PRESSURE_SOLVERS[name] = cls
+        return cls
 
     return deco
-
-
-@register("pcg_jacobi")
-def _pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations) -> int:
-    """Numba CG with a Jacobi preconditioner (threaded matvec and vector updates)."""
-    it, _ = K.pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations)
-    return it
 
 
 def _matrix(indptr, indices, data) -> sp.csr_matrix:
@@ -47,49 +41,105 @@ def _matrix(indptr, indices, data) -> sp.csr_matrix:
     return sp.csr_matrix((data, indices, indptr), shape=(n, n))
 
 
+@register("pcg_jacobi")
+class JacobiCG:
+    """Numba CG with a Jacobi preconditioner (threaded matvec and vector updates)."""
+
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+        it, _ = K.pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations)
+        return it
+
+
 @register("scipy_cg")
-def _scipy_cg(indptr, indices, data, b, x, rtol, max_iterations) -> int:
+class ScipyCG:
     """scipy.sparse.linalg.cg with a Jacobi preconditioner: the reference implementation."""
-    a = _matrix(indptr, indices, data)
-    inv_d = 1.0 / a.diagonal()
-    m = spla.LinearOperator(a.shape, matvec=lambda v: inv_d * v)
-    count = [0]
 
-    def cb(_):
-        count[0] += 1
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+        a = _matrix(indptr, indices, data)
+        inv_d = 1.0 / a.diagonal()
+        m = spla.LinearOperator(a.shape, matvec=lambda v: inv_d * v)
+        count = [0]
 
-    sol, _ = spla.cg(a, b, x0=x, rtol=rtol, atol=0.0, maxiter=max_iterations, M=m, callback=cb)
-    x[:] = sol
-    return count[0]
+        def cb(_):
+            count[0] += 1
+
+        sol, _ = spla.cg(a, b, x0=x, rtol=rtol, atol=0.0, maxiter=max_iterations, M=m, callback=cb)
+        x[:] = sol
+        return count[0]
 
 
 @register("direct")
-def _direct(indptr, indices, data, b, x, rtol, max_iterations) -> int:
+class Direct:
     """Sparse LU (SuperLU): exact up to round-off; for tests and small cases."""
-    if len(b):
-        x[:] = spla.spsolve(_matrix(indptr, indices, data).tocsc(), b)
-    return 1
+
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+        if len(b):
+            x[:] = spla.spsolve(_matrix(indptr, indices, data).tocsc(), b)
+        return 1
 
 
-try:  # pyamg is an optional dependency: register the solver only where it is installed.
+try:  # pyamg is an optional dependency: the AMG solver exists only where it is installed.
     import pyamg
-
-    @register("pyamg_cg")
-    def _pyamg_cg(indptr, indices, data, b, x, rtol, max_iterations) -> int:
-        """CG preconditioned by one V-cycle of smoothed-aggregation AMG (pyamg), set up each solve."""
-        a = _matrix(indptr, indices, data)
-        ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=200)
-        res: list[float] = []
-        x[:] = ml.solve(b, x0=x, tol=rtol, maxiter=max_iterations, accel="cg", residuals=res)
-        return max(len(res) - 1, 0)
-
 except ImportError:  # pragma: no cover
-    pass
+    pyamg = None
+
+if pyamg is not None:
+
+    @register("amg_cg")
+    class AMGCG:
+        """CG preconditioned by a smoothed-aggregation AMG V-cycle (pyamg).
+
+        The matrix changes a little each step while its size stays fixed, so the hierarchy is set
+        up once and reused as a (still symmetric positive definite) preconditioner until the
+        iterations double from those right after the set-up or ``max_age`` steps pass.
+        """
+
+        max_age = 40
+
+        def __init__(self):
+            self.ml = None
+            self.shape = None
+            self.age = 0
+            self.fresh_iterations = None
+            self.last_iterations = 0
+            self.setups = 0
+
+        def _stale(self, a) -> bool:
+            if self.ml is None or a.shape != self.shape or self.age >= self.max_age:
+                return True
+            return self.last_iterations > 2 * self.fresh_iterations + 4
+
+        def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+            a = _matrix(indptr, indices, data)
+            rebuilt = self._stale(a)
+            if rebuilt:
+                self.ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=300)
+                self.shape, self.age = a.shape, 0
+                self.setups += 1
+            self.age += 1
+            m = self.ml.aspreconditioner(cycle="V")
+            count = [0]
+
+            def cb(_):
+                count[0] += 1
+
+            sol, _ = spla.cg(a, b, x0=x, rtol=rtol, atol=0.0, maxiter=max_iterations, M=m, callback=cb)
+            x[:] = sol
+            self.last_iterations = count[0]
+            if rebuilt:
+                self.fresh_iterations = count[0]
+            return count[0]
 
 
-def solve_pressure(name, indptr, indices, data, b, x, rtol, max_iterations) -> SolveResult:
-    """Run the named solver in place on x and check its answer."""
-    it = PRESSURE_SOLVERS[name](indptr, indices, data, b, x, rtol, max_iterations)
+def make_solver(name: str):
+    return PRESSURE_SOLVERS[name]()
+
+
+def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations) -> SolveResult:
+    """Run a solver (instance or registered name) in place on x and check its answer."""
+    if isinstance(solver, str):
+        solver = make_solver(solver)
+    it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations)
     res = K.relative_residual(indptr, indices, data, b, x) if len(b) else 0.0
     # The true residual may exceed the recurrence's by round-off: allow a factor 10 over rtol
     # (a solve that stalls is orders of magnitude above it).

@@ -26,7 +26,7 @@ from ._effects import build_effects
 from ._geometry import build_particles, inside_solid
 from ._neighbours import NeighbourList
 from ._output import RunDirectory
-from ._pressure import solve_pressure
+from ._pressure import make_solver, solve_pressure
 from ._scene import Scene, dump_toml, load_scene, scene_to_tree
 
 
@@ -89,6 +89,7 @@ class Simulation:
         )
         if periodic is not None:
             self.neighbours.set_periodic_span(periodic.x0, periodic.length)
+        self.pressure_solver = make_solver(num.pressure.solver)
         self.min_gradient = num.gradient == "min_pressure"
         self._min_count = (
             int(math.ceil(num.surface_count_ratio * self.consts.count0)) if num.surface == "density_and_count" else 0
@@ -207,7 +208,6 @@ class Simulation:
         c = self.consts
         with self._timed("ppe_assembly"):
             unknown = self.status == K.UNKNOWN
-            unknown_of = np.cumsum(unknown) - 1
             n_unknown = int(unknown.sum())
             scale = c.lambda_lap * c.n0_lap * self.scene.fluid.density / (2 * c.dim * dt * dt)
             source = num.source_relaxation * (self.n[: self.n_solve] - c.n0_nd) / c.n0_nd
@@ -219,13 +219,13 @@ class Simulation:
                 )
                 source -= dt * div
             indptr, indices, data, b = K.assemble_ppe(
-                self.pos, *self.neighbours.arrays, self.n_solve, self.status, unknown_of, n_unknown,
-                source, c.re_lap, scale, scale * num.compressibility,
+                self.pos, *self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
+                scale * num.compressibility,
             )
-            x = self.p[: self.n_solve][unknown]  # warm start from the last pressure
+            x = np.where(unknown, self.p[: self.n_solve], 0.0)  # warm start from the last pressure
         with self._timed("ppe_solve"):
             pr = num.pressure
-            res = solve_pressure(pr.solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations)
+            res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations)
         st = self.ppe
         st["solves"] += 1
         st["iterations"] += res.iterations
@@ -244,8 +244,7 @@ class Simulation:
             if pr.on_failure == "stop":
                 raise SimulationError(msg)
             self.log("warning: " + msg)
-        self.p[:] = 0.0
-        self.p[: self.n_solve][unknown] = x
+        self.p[: self.n_solve] = x
         if num.clip_negative_pressure:
             np.maximum(self.p, 0.0, out=self.p)
 
@@ -374,7 +373,8 @@ class Simulation:
     def checkpoint(self) -> None:
         if self.out is None:
             return
-        arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status}
+        arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status,
+                  "neighbour_ref_pos": self.neighbours.ref_pos}
         meta = {
             "t": self.t,
             "steps": self.steps,
@@ -387,11 +387,10 @@ class Simulation:
             "first_step_wall": self.first_step_wall,
             "dt_last": self._dt_last,
             "builds": self.neighbours.builds,
+            "force_rebuild": self._force_rebuild,
             "n_total": self.n_total,
         }
         self.out.write_checkpoint(arrays, meta)
-        # Rebuild the neighbour list here, as a resumed run does: resumed = uninterrupted, bit for bit.
-        self._force_rebuild = True
         self._last_checkpoint_wall = time.perf_counter()
 
     @classmethod
@@ -412,8 +411,13 @@ class Simulation:
         sim.timers, sim.ppe = meta["timers"], meta["ppe"]
         sim.wall_time, sim.first_step_wall = meta["wall_time"], meta["first_step_wall"]
         sim._dt_last = meta["dt_last"]
+        # The neighbour list is rebuilt from the positions it was last built at, so the resumed run
+        # sums over the same pairs in the same order as the uninterrupted one: bit for bit.
+        ref = sim.pos.copy()
+        ref[: sim.n_fluid] = arrays["neighbour_ref_pos"]
+        sim.neighbours.build(ref)
         sim.neighbours.builds = meta["builds"]
-        sim._force_rebuild = True
+        sim._force_rebuild = meta["force_rebuild"]  # a periodic wrap since the last build
         return sim
 
     # ---------------------------------------------------------------------------------------

@@ -88,14 +88,14 @@ def test_ppe_matrix_is_symmetric_positive_definite():
     status = np.zeros(len(pos), np.int8)
     K.ppe_status(pos, *nl.arrays, len(pos), len(pos), n, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
     assert (status == K.DIRICHLET).sum() > 0  # the lattice's edges are free surface
-    unknown = status == K.UNKNOWN
-    unknown_of = np.cumsum(unknown) - 1
     src = np.random.default_rng(0).normal(size=len(pos))
-    indptr, indices, data, b = K.assemble_ppe(
-        pos, *nl.arrays, len(pos), status, unknown_of, int(unknown.sum()), src, 4.1 * d0, 1.0, 0.0
-    )
+    indptr, indices, data, b = K.assemble_ppe(pos, *nl.arrays, len(pos), status, src, 4.1 * d0, 1.0, 0.0)
     import scipy.sparse as sp
 
     a = sp.csr_matrix((data, indices, indptr)).toarray()
     assert np.allclose(a, a.T)
     assert np.linalg.eigvalsh(a).min() > 0
+    # Particles off the system (free surface) have identity rows and a zero right-hand side.
+    off = status != K.UNKNOWN
+    assert np.allclose(a[off][:, off], np.eye(off.sum())) and np.all(b[off] == 0)
+    assert np.all(a[off][:, ~off] == 0)

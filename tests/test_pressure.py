@@ -23,10 +23,8 @@ def ppe_system(n=24, d0=0.01, seed=0):
     n0, _, _ = K.lattice_constants(2.1)
     status = np.zeros(len(pos), np.int8)
     K.ppe_status(pos, *nl.arrays, len(pos), len(pos), nd, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
-    unknown = status == K.UNKNOWN
     src = (nd - n0) / n0
-    return K.assemble_ppe(pos, *nl.arrays, len(pos), status, np.cumsum(unknown) - 1, int(unknown.sum()),
-                          src, 4.1 * d0, 1e5, 0.0)
+    return K.assemble_ppe(pos, *nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0)
 
 
 @pytest.mark.parametrize("name", sorted(PRESSURE_SOLVERS))

@@ -1,0 +1,112 @@
+"""Benchmark: the MPS dam break at several resolutions -> bench/results.json.
+
+Each level runs the first STEPS steps of the collapse from rest (the column starts to fall, the
+pressure solve is warm-started from the last step) after one untimed warm-up step that keeps the
+numba compile out of the figures.  Particle-steps count fluid + wall particles (those the step
+updates or solves for); dummies are excluded.  Run: ``make bench`` or
+``python bench/bench_dam_break.py --out bench/results.json [--levels 12 24 ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import numba  # noqa: E402
+
+from mps import Simulation, load_scene  # noqa: E402
+
+A = 0.146  # m, column width in scenes/dam_break.toml
+
+
+def bench_level(across: int, steps: int) -> dict:
+    s = load_scene(ROOT / "scenes" / "dam_break.toml", [f"geometry.d0={A / across!r}", "run.frames=false"])
+    sim = Simulation(s)
+    sim.step(sim.nominal_dt())  # warm-up: compile (or load the numba cache) outside the timing
+    sim.timers.clear()
+    ppe0 = dict(sim.ppe)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.step(sim.nominal_dt())
+    wall = time.perf_counter() - t0
+    shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
+    solves = sim.ppe["solves"] - ppe0["solves"]
+    its = sim.ppe["iterations"] - ppe0["iterations"]
+    return {
+        "particles_across_column": across,
+        "fluid": sim.n_fluid,
+        "solved_particles": sim.n_solve,
+        "total_particles": sim.n_total,
+        "steps": steps,
+        "simulated_time_s": sim.t,
+        "wall_s": wall,
+        "ms_per_step": 1e3 * wall / steps,
+        "particle_steps_per_second": sim.n_solve * steps / wall,
+        "ns_per_particle_step": 1e9 * wall / (sim.n_solve * steps),
+        "time_share": {
+            "neighbour_search": shares.get("neighbours", 0.0),
+            "ppe_assembly": shares.get("ppe_assembly", 0.0),
+            "ppe_solve": shares.get("ppe_solve", 0.0),
+            "predict": shares.get("predict", 0.0),
+            "collision": shares.get("collision", 0.0),
+            "detect_surface": shares.get("detect_surface", 0.0),
+            "correct": shares.get("correct", 0.0),
+        },
+        "ppe_mean_iterations": its / solves if solves else 0.0,
+        "ppe_max_residual": sim.ppe["max_residual"],
+        "ppe_solver": s.numerics.pressure.solver,
+        "ppe_rtol": s.numerics.pressure.rtol,
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--out", default=str(ROOT / "bench" / "results.json"))
+    ap.add_argument("--levels", type=int, nargs="*", default=[12, 24, 48, 80, 140, 230],
+                    help="particles across the column width a")
+    ap.add_argument("--steps", type=int, default=150)
+    args = ap.parse_args(argv)
+    rows = []
+    for n in args.levels:
+        r = bench_level(n, args.steps)
+        rows.append(r)
+        print(f"{r['solved_particles']:7d} particles  {r['ms_per_step']:8.2f} ms/step  "
+              f"{r['particle_steps_per_second'] / 1e3:7.0f} k particle-steps/s  "
+              f"PPE {r['ppe_mean_iterations']:5.1f} it ({100 * r['time_share']['ppe_solve']:.0f} % solve, "
+              f"{100 * r['time_share']['ppe_assembly']:.0f} % assembly, "
+              f"{100 * r['time_share']['neighbour_search']:.0f} % neighbours)", flush=True)
+    cost = [r["ns_per_particle_step"] for r in rows]
+    out = Path(args.out)
+    existing = json.loads(out.read_text()) if out.exists() else {}
+    existing["mps_dam_break"] = {
+        "what": "first steps of the MPS dam break from rest, per resolution; see bench/bench_dam_break.py",
+        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
+        "numba_threads": numba.get_num_threads(),
+        "levels": rows,
+        "cost_growth_smallest_to_largest": cost[-1] / cost[0] if cost else None,
+        "targets": {
+            "particle_steps_per_second_at_600": 3.0e5,
+            "particle_steps_per_second_at_5k": 4.0e5,
+            "particle_steps_per_second_at_16k": 2.5e5,
+            "cost_growth_1e3_to_1e5_below": 1.5,
+        },
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(existing, indent=2) + "\n")
+    tmp.replace(out)
+    print(f"cost per particle-step grows {existing['mps_dam_break']['cost_growth_smallest_to_largest']:.2f}x "
+          f"from {rows[0]['solved_particles']} to {rows[-1]['solved_particles']} particles; written {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
