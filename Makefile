@@ -22,8 +22,9 @@ plunging: dam_break
 
 dam_break: $(STAMP)
 	$(PY) -m mps run scenes/dam_break.toml --out results/dam_break.new
-	rm -rf results/dam_break && mv results/dam_break.new results/dam_break
-	MPS_RESULTS=results $(PY) -m pytest -q -m validation tests/test_validation_results.py
+	rm -rf results/dam_break.prev; if [ -d results/dam_break ]; then mv results/dam_break results/dam_break.prev; fi
+	mv results/dam_break.new results/dam_break
+	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py
 	@echo "results: results/dam_break/ (series.csv, summary.json, frames.pvd for ParaView)"
 
 # Benchmarks: dam break at several resolutions -> bench/results.json

@@ -1,6 +1,6 @@
 """Benchmark: the MPS dam break at several resolutions -> bench/results.json.
 
-Each level runs the first STEPS steps of the collapse from rest (the column starts to fall, the
+Each level runs the first steps of the collapse from rest (the column starts to fall, the
 pressure solve is warm-started from the last step) after one untimed warm-up step that keeps the
 numba compile out of the figures.  Particle-steps count fluid + wall particles (those the step
 updates or solves for); dummies are excluded.  Run: ``make bench`` or
@@ -72,11 +72,13 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "bench" / "results.json"))
     ap.add_argument("--levels", type=int, nargs="*", default=[12, 24, 48, 80, 140, 230],
                     help="particles across the column width a")
-    ap.add_argument("--steps", type=int, default=150)
+    ap.add_argument("--steps", type=int, default=None,
+                    help="steps per level (default: 300 below 1k particles, fewer as levels grow)")
     args = ap.parse_args(argv)
     rows = []
     for n in args.levels:
-        r = bench_level(n, args.steps)
+        steps = args.steps or (300 if n <= 16 else 150 if n <= 50 else 60 if n <= 100 else 20)
+        r = bench_level(n, steps)
         rows.append(r)
         print(f"{r['solved_particles']:7d} particles  {r['ms_per_step']:8.2f} ms/step  "
               f"{r['particle_steps_per_second'] / 1e3:7.0f} k particle-steps/s  "

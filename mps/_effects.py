@@ -70,7 +70,8 @@ class Periodic:
         self.translation = (pe.length, -pe.drop)
 
     def describe(self) -> str:
-        return f"periodic in x over [{self.x0:g}, {self.x0 + self.length:g}] m, xi = ({self.length:g}, {-self.drop:g}) m"
+        span = f"[{self.x0:g}, {self.x0 + self.length:g}] m"
+        return f"periodic in x over {span}, xi = ({self.length:g}, {-self.drop:g}) m"
 
     def wrap(self, pos: np.ndarray, n_fluid: int) -> int:
         """Move fluid particles that left the span to their image inside it; returns how many."""

@@ -104,6 +104,9 @@ if pyamg is not None:
             self.last_iterations = 0
             self.setups = 0
 
+        def reset(self) -> None:
+            self.ml = None
+
         def _stale(self, a) -> bool:
             if self.ml is None or a.shape != self.shape or self.age >= self.max_age:
                 return True
@@ -131,15 +134,124 @@ if pyamg is not None:
             return count[0]
 
 
+@register("pcg_two_level")
+class TwoLevelCG:
+    """CG with an additive two-level preconditioner M^-1 = D^-1 + P A_c^-1 P^T.
+
+    P aggregates the unknowns by position into square cells of ``cells`` x ``cells`` particle
+    spacings (piecewise constant), A_c = P^T A P (symmetric positive definite) is factorised once
+    (SuperLU) and reused over steps while the particles keep their aggregates, like a stale AMG
+    hierarchy: still an SPD preconditioner, so CG stays exact; it is set up again when the size
+    changes, after ``max_age`` steps or when the iterations double.  The coarse correction removes
+    the smooth error that Jacobi-CG needs O(sqrt N) iterations for.
+    """
+
+    cells = 2
+    max_age = 25
+    uses_geometry = True
+
+    def __init__(self):
+        self.lu = None
+        self.agg = None
+        self.age = 0
+        self.fresh_iterations = 0
+        self.last_iterations = 0
+        self.setups = 0
+
+    def reset(self) -> None:
+        """Forget the coarse factorisation (at a checkpoint: a resumed run starts the same way)."""
+        self.lu = None
+
+    def _setup(self, a, pos, d0, unknown):
+        h = self.cells * d0
+        key = np.floor(pos / h).astype(np.int64)
+        key = key[:, 0] * 1_000_003 + key[:, 1]
+        agg = np.full(a.shape[0], -1, np.int64)
+        _, inverse = np.unique(key[unknown], return_inverse=True)
+        agg[unknown] = inverse
+        n_agg = int(inverse.max()) + 1 if len(inverse) else 0
+        self.agg, self.n_agg = agg, n_agg
+        self.lu = None
+        if n_agg:
+            rows = np.nonzero(unknown)[0]
+            pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], n_agg))
+            coarse = (pmat.T @ a @ pmat).tocsc()
+            self.lu = spla.splu(coarse)
+        self.age = 0
+        self.setups += 1
+
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+        if pos is None:
+            return JacobiCG().solve(indptr, indices, data, b, x, rtol, max_iterations)
+        n = len(b)
+        nb = np.sqrt(K.dot(b, b))
+        if nb == 0.0:
+            x[:] = 0.0
+            return 0
+        a = _matrix(indptr, indices, data)
+        diag = a.diagonal()
+        unknown = np.diff(indptr) > 1  # identity rows (off the system) hold only their diagonal
+        unknown |= diag != 1.0
+        if (self.lu is None or self.agg is None or len(self.agg) != n or self.age >= self.max_age
+                or self.last_iterations > 2 * self.fresh_iterations + 4):
+            self._setup(a, pos, d0, unknown)
+            fresh = True
+        else:
+            fresh = False
+        self.age += 1
+        inv_diag = 1.0 / diag
+        agg = np.where(unknown, self.agg, -1)  # rows gone off the system leave the coarse space
+        rc = np.empty(self.n_agg)
+        z = np.empty(n)
+
+        def precondition(r):
+            if self.lu is not None:
+                K.restrict_to_aggregates(agg, r, rc)
+                zc = self.lu.solve(rc)
+            else:
+                zc = rc
+            K.two_level_apply(agg, zc, inv_diag, r, z)
+            return z
+
+        ap = np.empty(n)
+        K.csr_matvec(indptr, indices, data, x, ap)
+        r = b - ap
+        rr = K.dot(r, r)
+        tol2 = (rtol * nb) ** 2
+        p = precondition(r).copy()
+        rz = K.dot(r, p)
+        it = 0
+        while rr > tol2 and it < max_iterations:
+            K.csr_matvec(indptr, indices, data, p, ap)
+            pap = K.dot(p, ap)
+            if pap <= 0.0:
+                break
+            rr = K.cg_step(x, r, p, ap, rz / pap)
+            zz = precondition(r)
+            rz_new = K.dot(r, zz)
+            K.cg_direction(p, zz, rz_new / rz)
+            rz = rz_new
+            it += 1
+        self.last_iterations = it
+        if fresh:
+            self.fresh_iterations = it
+        return it
+
+
 def make_solver(name: str):
     return PRESSURE_SOLVERS[name]()
 
 
-def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations) -> SolveResult:
-    """Run a solver (instance or registered name) in place on x and check its answer."""
+def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> SolveResult:
+    """Run a solver (instance or registered name) in place on x and check its answer.
+
+    ``pos`` (positions of the rows' particles) and ``d0`` go to solvers that use geometry."""
     if isinstance(solver, str):
         solver = make_solver(solver)
-    it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations)
+    if getattr(solver, "uses_geometry", False):
+        it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations, pos=pos, d0=d0)
+    else:
+        it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations)
     res = K.relative_residual(indptr, indices, data, b, x) if len(b) else 0.0
     # The true residual may exceed the recurrence's by round-off: allow a factor 10 over rtol
     # (a solve that stalls is orders of magnitude above it).

@@ -112,7 +112,7 @@ class Effects:
 
 @dataclass(frozen=True)
 class Pressure:
-    solver: str = "pcg_jacobi"
+    solver: str = "pcg_two_level"
     rtol: float = 1.0e-6
     """Relative residual ||b - A p|| / ||b|| at which the pressure solve stops."""
     max_iterations: int = 2000
@@ -222,7 +222,7 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
             return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise SceneError(f"{key}: expected {len(args)} values, got {len(value)}")
-        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise SceneError(f"{key}: expected a number, got {value!r}")

@@ -225,7 +225,8 @@ class Simulation:
             x = np.where(unknown, self.p[: self.n_solve], 0.0)  # warm start from the last pressure
         with self._timed("ppe_solve"):
             pr = num.pressure
-            res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations)
+            res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations,
+                                 pos=self.pos[: self.n_solve], d0=self.d0)
         st = self.ppe
         st["solves"] += 1
         st["iterations"] += res.iterations
@@ -472,6 +473,10 @@ class Simulation:
                 self.t = t_next
                 self.record()
                 self.output_index += 1
+                # A solver's reused set-up starts afresh at every output time, where checkpoints are
+                # taken: a resumed run repeats the uninterrupted one bit for bit.
+                if hasattr(self.pressure_solver, "reset"):
+                    self.pressure_solver.reset()
                 if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
                     self.checkpoint()
             status = "completed" if self.output_index >= len(times) else "running"

@@ -11,10 +11,10 @@ from mps._neighbours import NeighbourList
 from mps._pressure import solve_pressure
 
 
-def ppe_system(n=24, d0=0.01, seed=0):
+def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05):
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     rng = np.random.default_rng(seed)
-    pos = (np.column_stack([i.ravel(), j.ravel()]) + 0.5) * d0 + rng.normal(scale=0.05 * d0, size=(n * n, 2))
+    pos = (np.column_stack([i.ravel(), j.ravel()]) + 0.5) * d0 + rng.normal(scale=jitter * d0, size=(n * n, 2))
     pos = np.ascontiguousarray(pos)
     nl = NeighbourList(cutoff=4.1 * d0, skin=0.5 * d0, n_rows=len(pos), n_moving=len(pos))
     nl.build(pos)
@@ -23,17 +23,17 @@ def ppe_system(n=24, d0=0.01, seed=0):
     n0, _, _ = K.lattice_constants(2.1)
     status = np.zeros(len(pos), np.int8)
     K.ppe_status(pos, *nl.arrays, len(pos), len(pos), nd, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
-    src = (nd - n0) / n0
-    return K.assemble_ppe(pos, *nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0)
+    src = np.full(len(pos), 0.01) if smooth else (nd - n0) / n0  # smooth: uniform compression
+    return K.assemble_ppe(pos, *nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0), pos, d0
 
 
 @pytest.mark.parametrize("name", sorted(PRESSURE_SOLVERS))
 def test_solver_matches_direct_solution(name):
-    indptr, indices, data, b = ppe_system()
+    (indptr, indices, data, b), pos, d0 = ppe_system()
     exact = np.zeros_like(b)
     solve_pressure("direct", indptr, indices, data, b, exact, 1e-10, 10)
     x = np.zeros_like(b)
-    res = solve_pressure(name, indptr, indices, data, b, x, 1e-8, 5000)
+    res = solve_pressure(name, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
     assert res.converged and res.residual <= 1e-7
     # rtol 1e-8 on a system with condition number ~1e3: the answer agrees to ~1e-5 relative.
     assert np.linalg.norm(x - exact) <= 1e-4 * np.linalg.norm(exact)
@@ -41,17 +41,34 @@ def test_solver_matches_direct_solution(name):
 
 @pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
 def test_warm_start_needs_fewer_iterations(name):
-    indptr, indices, data, b = ppe_system()
+    (indptr, indices, data, b), pos, d0 = ppe_system()
     cold = np.zeros_like(b)
-    r_cold = solve_pressure(name, indptr, indices, data, b, cold, 1e-8, 5000)
+    r_cold = solve_pressure(name, indptr, indices, data, b, cold, 1e-8, 5000, pos=pos, d0=d0)
     warm = cold * (1 + 1e-4)  # the last step's pressure: close to the answer
-    r_warm = solve_pressure(name, indptr, indices, data, b, warm, 1e-8, 5000)
+    r_warm = solve_pressure(name, indptr, indices, data, b, warm, 1e-8, 5000, pos=pos, d0=d0)
     assert r_warm.iterations < r_cold.iterations
 
 
 @pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
 def test_unconverged_solve_is_reported(name):
-    indptr, indices, data, b = ppe_system()
+    (indptr, indices, data, b), pos, d0 = ppe_system()
     x = np.zeros_like(b)
-    res = solve_pressure(name, indptr, indices, data, b, x, 1e-12, 1)
+    res = solve_pressure(name, indptr, indices, data, b, x, 1e-12, 1, pos=pos, d0=d0)
     assert not res.converged and res.residual > 1e-11
+
+
+def test_two_level_iterations_do_not_grow_with_size():
+    # A smooth source (uniform compression) is Jacobi-CG's hard case: its iterations grow like
+    # sqrt(N) (here n = sqrt N), while the coarse correction keeps the two-level count near constant.
+    counts = {}
+    for n in (24, 72):
+        (indptr, indices, data, b), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few interior surface flags
+        for name in ("pcg_jacobi", "pcg_two_level"):
+            x = np.zeros_like(b)
+            r = solve_pressure(name, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
+            assert r.converged
+            counts[name, n] = r.iterations
+    # Tripling n: Jacobi at least doubles (ideal: x3); two-level grows by less than half.
+    assert counts["pcg_jacobi", 72] >= 2 * counts["pcg_jacobi", 24], counts
+    assert counts["pcg_two_level", 72] <= 1.5 * counts["pcg_two_level", 24], counts
+    assert counts["pcg_two_level", 72] < counts["pcg_jacobi", 72] / 3, counts

@@ -55,7 +55,7 @@ def test_dam_break_through_impact_stays_sound(dam_break_run):
     assert np.isfinite(sim.pos).all() and np.isfinite(sim.p).all()
     assert summary["ppe"]["failures"] == 0 and summary["ppe"]["max_residual"] <= 10 * 1e-6
     # Energy: the water cannot gain energy; kinetic energy stays below the potential energy released.
-    g, rho, d0 = 9.81, 1000.0, sim.d0
+    g, rho = 9.81, 1000.0
     ke_max = max(r["kinetic_energy"] for r in sim.rows)
     pe_column = rho * g * (A * 2 * A) * A  # m g h_cm per unit depth, h_cm = a
     assert ke_max < pe_column
