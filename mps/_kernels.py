@@ -304,7 +304,7 @@ def csr_matvec(indptr, indices, data, x, out):
 
 
 @njit(cache=True, parallel=True)
-def _dot(a, b):
+def dot(a, b):
     s = 0.0
     for i in prange(a.shape[0]):
         s += a[i] * b[i]
@@ -317,8 +317,8 @@ def relative_residual(indptr, indices, data, b, x):
     ax = np.empty_like(b)
     csr_matvec(indptr, indices, data, x, ax)
     r = b - ax
-    nb = np.sqrt(_dot(b, b))
-    nr = np.sqrt(_dot(r, r))
+    nb = np.sqrt(dot(b, b))
+    nr = np.sqrt(dot(r, r))
     if nb == 0.0:
         return 0.0 if nr == 0.0 else 1.0
     return nr / nb
@@ -341,7 +341,8 @@ def _pcg_update(x, r, p, ap, z, inv_diag, alpha):
 
 
 @njit(cache=True, parallel=True)
-def _pcg_direction(p, z, beta):
+def cg_direction(p, z, beta):
+    """p = z + beta p."""
     for i in prange(p.shape[0]):
         p[i] = z[i] + beta * p[i]
 
@@ -376,17 +377,6 @@ def cg_step(x, r, p, ap, alpha):
     return rr
 
 
-@njit(cache=True, parallel=True)
-def cg_direction(p, z, beta):
-    for i in prange(p.shape[0]):
-        p[i] = z[i] + beta * p[i]
-
-
-@njit(cache=True)
-def dot(a, b):
-    return _dot(a, b)
-
-
 @njit(cache=True)
 def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
     """Jacobi-preconditioned conjugate gradients from the initial guess x (warm start), in place.
@@ -394,7 +384,7 @@ def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
     Stops when ||b - A x|| <= rtol ||b||.  Returns (iterations, relative residual of the recurrence).
     """
     n = b.shape[0]
-    nb = np.sqrt(_dot(b, b))
+    nb = np.sqrt(dot(b, b))
     if nb == 0.0:
         x[:] = 0.0
         return 0, 0.0
@@ -410,18 +400,18 @@ def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
     r = b - ap
     z = inv_diag * r
     p = z.copy()
-    rz = _dot(r, z)
-    rr = _dot(r, r)
+    rz = dot(r, z)
+    rr = dot(r, r)
     tol2 = (rtol * nb) ** 2
     it = 0
     while rr > tol2 and it < max_iterations:
         csr_matvec(indptr, indices, data, p, ap)
-        pap = _dot(p, ap)
+        pap = dot(p, ap)
         if pap <= 0.0:
             break
         alpha = rz / pap
         rz_new, rr = _pcg_update(x, r, p, ap, z, inv_diag, alpha)
-        _pcg_direction(p, z, rz_new / rz)
+        cg_direction(p, z, rz_new / rz)
         rz = rz_new
         it += 1
     return it, np.sqrt(rr) / nb
