@@ -490,11 +490,12 @@ class Simulation:
             if bar is not None:
                 bar.close()
             self.wall_time = wall_base + time.perf_counter() - wall0
+            summary = self.summary(status)
             if self.out is not None:
                 if status in ("running", "interrupted", "completed"):
                     self.checkpoint()
-                self.out.write_summary(self.summary(status))
-        return self.summary(status)
+                self.out.write_summary(summary)
+        return summary
 
 
 _STEP_TIMERS = ("neighbours", "predict", "collision", "detect_surface", "ppe_assembly", "ppe_solve", "correct")
