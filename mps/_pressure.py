@@ -24,7 +24,7 @@ class SolveResult:
     converged: bool
 
 
-PRESSURE_SOLVERS: dict[str, type] = {}
+PRESSURE_SOLVERS: dict[str, type] = {}  # name -> Solver subclass
 
 
 def register(name: str):
@@ -41,38 +41,89 @@ def _matrix(indptr, indices, data) -> sp.csr_matrix:
     return sp.csr_matrix((data, indices, indptr), shape=(n, n))
 
 
+def _scipy_cg(a, b, x, rtol, max_iterations, m) -> int:
+    """scipy's CG in place on x with preconditioner m; returns the iterations."""
+    count = [0]
+
+    def cb(_):
+        count[0] += 1
+
+    sol, _ = spla.cg(a, b, x0=x, rtol=rtol, atol=0.0, maxiter=max_iterations, M=m, callback=cb)
+    x[:] = sol
+    return count[0]
+
+
+class Solver:
+    """The interface: ``solve`` works in place on x and returns its iterations.  ``pos`` (positions
+    of the rows' particles) and ``d0`` are there for solvers that use geometry; ``reset`` forgets
+    any set-up carried between steps (a no-op for stateless solvers)."""
+
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        pass
+
+
+class ReusedSetup(Solver):
+    """Book-keeping for a preconditioner set up once and reused over steps: the matrix changes a
+    little each step while its size stays fixed, so a stale set-up is still a symmetric positive
+    definite preconditioner and CG stays exact.  It is set up again when the size changes, after
+    ``max_age`` solves, or when the iterations more than double those right after the set-up."""
+
+    max_age = 25
+
+    def __init__(self):
+        self.size = None
+        self.age = 0
+        self.fresh_iterations = 0
+        self.last_iterations = 0
+        self.setups = 0
+
+    def reset(self) -> None:
+        self.size = None
+
+    def needs_setup(self, size: int) -> bool:
+        return (self.size != size or self.age >= self.max_age
+                or self.last_iterations > 2 * self.fresh_iterations + 4)
+
+    def set_up(self, size: int) -> None:
+        self.size, self.age = size, 0
+        self.setups += 1
+
+    def record(self, iterations: int, fresh: bool) -> int:
+        self.age += 1
+        self.last_iterations = iterations
+        if fresh:
+            self.fresh_iterations = iterations
+        return iterations
+
+
 @register("pcg_jacobi")
-class JacobiCG:
+class JacobiCG(Solver):
     """Numba CG with a Jacobi preconditioner (threaded matvec and vector updates)."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
         it, _ = K.pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations)
         return it
 
 
 @register("scipy_cg")
-class ScipyCG:
+class ScipyCG(Solver):
     """scipy.sparse.linalg.cg with a Jacobi preconditioner: the reference implementation."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
         a = _matrix(indptr, indices, data)
         inv_d = 1.0 / a.diagonal()
         m = spla.LinearOperator(a.shape, matvec=lambda v: inv_d * v)
-        count = [0]
-
-        def cb(_):
-            count[0] += 1
-
-        sol, _ = spla.cg(a, b, x0=x, rtol=rtol, atol=0.0, maxiter=max_iterations, M=m, callback=cb)
-        x[:] = sol
-        return count[0]
+        return _scipy_cg(a, b, x, rtol, max_iterations, m)
 
 
 @register("direct")
-class Direct:
+class Direct(Solver):
     """Sparse LU (SuperLU): exact up to round-off; for tests and small cases."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
         if len(b):
             x[:] = spla.spsolve(_matrix(indptr, indices, data).tocsc(), b)
         return 1
@@ -86,99 +137,47 @@ except ImportError:  # pragma: no cover
 if pyamg is not None:
 
     @register("amg_cg")
-    class AMGCG:
-        """CG preconditioned by a smoothed-aggregation AMG V-cycle (pyamg).
-
-        The matrix changes a little each step while its size stays fixed, so the hierarchy is set
-        up once and reused as a (still symmetric positive definite) preconditioner until the
-        iterations double from those right after the set-up or ``max_age`` steps pass.
-        """
+    class AMGCG(ReusedSetup):
+        """CG preconditioned by a smoothed-aggregation AMG V-cycle (pyamg), hierarchy reused."""
 
         max_age = 40
 
-        def __init__(self):
-            self.ml = None
-            self.shape = None
-            self.age = 0
-            self.fresh_iterations = None
-            self.last_iterations = 0
-            self.setups = 0
-
-        def reset(self) -> None:
-            self.ml = None
-
-        def _stale(self, a) -> bool:
-            if self.ml is None or a.shape != self.shape or self.age >= self.max_age:
-                return True
-            return self.last_iterations > 2 * self.fresh_iterations + 4
-
-        def solve(self, indptr, indices, data, b, x, rtol, max_iterations) -> int:
+        def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
             a = _matrix(indptr, indices, data)
-            rebuilt = self._stale(a)
-            if rebuilt:
+            fresh = self.needs_setup(a.shape[0])
+            if fresh:
                 self.ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=300)
-                self.shape, self.age = a.shape, 0
-                self.setups += 1
-            self.age += 1
-            m = self.ml.aspreconditioner(cycle="V")
-            count = [0]
-
-            def cb(_):
-                count[0] += 1
-
-            sol, _ = spla.cg(a, b, x0=x, rtol=rtol, atol=0.0, maxiter=max_iterations, M=m, callback=cb)
-            x[:] = sol
-            self.last_iterations = count[0]
-            if rebuilt:
-                self.fresh_iterations = count[0]
-            return count[0]
+                self.set_up(a.shape[0])
+            it = _scipy_cg(a, b, x, rtol, max_iterations, self.ml.aspreconditioner(cycle="V"))
+            return self.record(it, fresh)
 
 
 @register("pcg_two_level")
-class TwoLevelCG:
+class TwoLevelCG(ReusedSetup):
     """CG with an additive two-level preconditioner M^-1 = D^-1 + P A_c^-1 P^T.
 
     P aggregates the unknowns by position into square cells of ``cells`` x ``cells`` particle
-    spacings (piecewise constant), A_c = P^T A P (symmetric positive definite) is factorised once
-    (SuperLU) and reused over steps while the particles keep their aggregates, like a stale AMG
-    hierarchy: still an SPD preconditioner, so CG stays exact; it is set up again when the size
-    changes, after ``max_age`` steps or when the iterations double.  The coarse correction removes
-    the smooth error that Jacobi-CG needs O(sqrt N) iterations for.
+    spacings (piecewise constant); A_c = P^T A P (symmetric positive definite) is factorised
+    (SuperLU) and reused over steps while the particles keep their aggregates (``ReusedSetup``).
+    The coarse correction removes the smooth error that Jacobi-CG needs O(sqrt N) iterations for.
+    Without positions it falls back to Jacobi-CG.
     """
 
     cells = 2
-    max_age = 25
-    uses_geometry = True
-
-    def __init__(self):
-        self.lu = None
-        self.agg = None
-        self.age = 0
-        self.fresh_iterations = 0
-        self.last_iterations = 0
-        self.setups = 0
-
-    def reset(self) -> None:
-        """Forget the coarse factorisation (at a checkpoint: a resumed run starts the same way)."""
-        self.lu = None
 
     def _setup(self, a, pos, d0, unknown):
-        h = self.cells * d0
-        key = np.floor(pos / h).astype(np.int64)
+        key = np.floor(pos / (self.cells * d0)).astype(np.int64)
         key = key[:, 0] * 1_000_003 + key[:, 1]
         agg = np.full(a.shape[0], -1, np.int64)
         _, inverse = np.unique(key[unknown], return_inverse=True)
         agg[unknown] = inverse
-        n_agg = int(inverse.max()) + 1 if len(inverse) else 0
-        self.agg, self.n_agg = agg, n_agg
+        self.agg, self.n_agg = agg, int(inverse.max()) + 1 if len(inverse) else 0
         self.lu = None
-        if n_agg:
+        if self.n_agg:
             rows = np.nonzero(unknown)[0]
-            pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], n_agg))
-            coarse = (pmat.T @ a @ pmat).tocsc()
-            self.lu = spla.splu(coarse)
-        self.age = 0
-        self.setups += 1
+            pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], self.n_agg))
+            self.lu = spla.splu((pmat.T @ a @ pmat).tocsc())
+        self.set_up(a.shape[0])
 
     def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
         if pos is None:
@@ -190,15 +189,10 @@ class TwoLevelCG:
             return 0
         a = _matrix(indptr, indices, data)
         diag = a.diagonal()
-        unknown = np.diff(indptr) > 1  # identity rows (off the system) hold only their diagonal
-        unknown |= diag != 1.0
-        if (self.lu is None or self.agg is None or len(self.agg) != n or self.age >= self.max_age
-                or self.last_iterations > 2 * self.fresh_iterations + 4):
+        unknown = (np.diff(indptr) > 1) | (diag != 1.0)  # identity rows (off the system) hold only 1
+        fresh = self.needs_setup(n)
+        if fresh:
             self._setup(a, pos, d0, unknown)
-            fresh = True
-        else:
-            fresh = False
-        self.age += 1
         inv_diag = 1.0 / diag
         agg = np.where(unknown, self.agg, -1)  # rows gone off the system leave the coarse space
         rc = np.empty(self.n_agg)
@@ -232,10 +226,7 @@ class TwoLevelCG:
             K.cg_direction(p, zz, rz_new / rz)
             rz = rz_new
             it += 1
-        self.last_iterations = it
-        if fresh:
-            self.fresh_iterations = it
-        return it
+        return self.record(it, fresh)
 
 
 def make_solver(name: str):
@@ -248,10 +239,7 @@ def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations, po
     ``pos`` (positions of the rows' particles) and ``d0`` go to solvers that use geometry."""
     if isinstance(solver, str):
         solver = make_solver(solver)
-    if getattr(solver, "uses_geometry", False):
-        it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations, pos=pos, d0=d0)
-    else:
-        it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations)
+    it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations, pos=pos, d0=d0)
     res = K.relative_residual(indptr, indices, data, b, x) if len(b) else 0.0
     # The true residual may exceed the recurrence's by round-off: allow a factor 10 over rtol
     # (a solve that stalls is orders of magnitude above it).

@@ -475,8 +475,7 @@ class Simulation:
                 self.output_index += 1
                 # A solver's reused set-up starts afresh at every output time, where checkpoints are
                 # taken: a resumed run repeats the uninterrupted one bit for bit.
-                if hasattr(self.pressure_solver, "reset"):
-                    self.pressure_solver.reset()
+                self.pressure_solver.reset()
                 if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
                     self.checkpoint()
             status = "completed" if self.output_index >= len(times) else "running"
