@@ -1,4 +1,5 @@
-"""Command line: ``python -m mps run SCENE [--set k=v ...] --out DIR`` and ``--resume DIR``."""
+"""Command line: ``python -m mps run SCENE [--set k=v ...] --out DIR``, ``--resume DIR``, ``plan SCENE``
+and ``analyse DIR`` (fishway measurements and pictures)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,18 @@ def main(argv: list[str] | None = None) -> int:
     plan = sub.add_parser("plan", help="print the assembled step of a scene without running it")
     plan.add_argument("scene")
     plan.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    an = sub.add_parser("analyse", help="measure a fishway run (fishway.json, pictures/)")
+    an.add_argument("run_dir")
     args = ap.parse_args(argv)
+    if args.command == "analyse":
+        from ._fishway import analyse_run
+
+        try:
+            analyse_run(args.run_dir, log=lambda m: print(m, file=sys.stderr))
+        except (SceneError, FileNotFoundError, ValueError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        return 0
 
     from ._simulation import Simulation, SimulationError
 
@@ -63,6 +75,13 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\ninterrupted; continue with: python -m mps run --resume {out}", file=sys.stderr)
         return 130
+    if sim.scene.fishway is not None and sim.scene.run.frames and summary["status"] == "completed":
+        from ._fishway import analyse_run
+
+        try:
+            analyse_run(out, log=lambda m: print(m, file=sys.stderr))
+        except ValueError as e:  # too short a run for a developed period: say so, keep the run
+            print(f"note: no fishway analysis ({e})", file=sys.stderr)
     d = summary["diagnostics"]
     print(json.dumps({k: summary[k] for k in ("scene", "status", "t", "steps", "wall_time_s",
                                                "particle_steps_per_second")} | {"final": d}, indent=1))

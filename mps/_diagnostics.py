@@ -24,7 +24,7 @@ def common(sim: "Simulation") -> dict[str, float]:
         "n_fluid": sim.n_fluid,
         "max_speed": float(np.sqrt(speed2.max())) if len(v) else 0.0,
         "kinetic_energy": float(0.5 * mass * speed2.sum()),
-        "wall_penetrations": int(inside_solid(pos, sim.particles.solids).sum()),
+        "wall_penetrations": int(inside_solid(pos, sim.particles.solids, 0.5 * sim.d0).sum()),
         "escaped": int(sim.escaped_mask().sum()),
         "nonfinite": int((~np.isfinite(sim.pos[: sim.n_fluid])).any(axis=1).sum()),
     }
@@ -75,8 +75,15 @@ def _still_tank(sim: "Simulation") -> dict[str, float]:
     }
 
 
+def _fishway(sim: "Simulation") -> dict[str, float]:
+    from ._fishway import fishway_diagnostics
+
+    return fishway_diagnostics(sim)
+
+
 SCENE_DIAGNOSTICS: dict[str, Callable[["Simulation"], dict[str, float]]] = {
     "none": lambda sim: {},
+    "fishway": _fishway,
     "dam_break": _dam_break,
     "still_tank": _still_tank,
 }

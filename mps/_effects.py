@@ -73,13 +73,19 @@ class Periodic:
         span = f"[{self.x0:g}, {self.x0 + self.length:g}] m"
         return f"periodic in x over {span}, xi = ({self.length:g}, {-self.drop:g}) m"
 
-    def wrap(self, pos: np.ndarray, n_fluid: int) -> int:
-        """Move fluid particles that left the span to their image inside it; returns how many."""
+    def wrap(self, pos: np.ndarray, n_fluid: int, passes: np.ndarray) -> int:
+        """Move fluid particles that left the span to their image inside it, keeping its velocity;
+        ``passes`` counts each particle's net downstream crossings (x + passes L is its unwrapped
+        abscissa, which the discharge is measured from).  Returns how many moved."""
         x = pos[:n_fluid, 0]
         out_hi = x >= self.x0 + self.length
         out_lo = x < self.x0
+        if not (out_hi.any() or out_lo.any()):
+            return 0
         pos[:n_fluid][out_hi] -= self.translation
         pos[:n_fluid][out_lo] += self.translation
+        passes[out_hi] += 1
+        passes[out_lo] -= 1
         return int(out_hi.sum() + out_lo.sum())
 
 

@@ -40,7 +40,8 @@ class Particles:
     solids: tuple[Box, ...]
     """Solid regions (tank walls and blocks) after snapping to the lattice."""
     interior: Box
-    """The tank interior (open at the top)."""
+    """The tank interior (open at the top; with periodic ends, fluid above the tank height counts
+    as escaped through the open top)."""
 
     @property
     def n(self) -> int:
@@ -76,10 +77,19 @@ def build_particles(scene: Scene) -> Particles:
     n_len = _snap(g.tank.length, d0)
     n_hgt = _snap(g.tank.height, d0)
     # Lattice index range (cell i covers [i d0, (i+1) d0]); a margin of open space above the walls.
-    # With periodic ends the lattice spans exactly the periodic length and wraps around.
+    # With periodic ends the lattice spans exactly the periodic length and wraps around; a drop
+    # Delta = s d0 in the translation deepens the floor by s layers, so that the face of a weir at
+    # the downstream cut is walled down to the next pool's floor at y = -Delta.
     periodic = not g.tank.side_walls
+    shift = 0
+    if periodic and scene.effects.periodic is not None:
+        shift = int(round(scene.effects.periodic.drop / d0))
+        if abs(shift * d0 - scene.effects.periodic.drop) > 1e-6 * d0:
+            raise SceneError(
+                f"effects.periodic.drop: {scene.effects.periodic.drop} m is not a whole number of d0 = {d0} m"
+            )
     i0, i1 = (0, n_len) if periodic else (-nl, n_len + nl)
-    j0, j1 = -nl, n_hgt + nl + 1
+    j0, j1 = -nl - abs(shift), n_hgt + nl + 1
     nx, ny = i1 - i0, j1 - j0
     solid = np.zeros((nx, ny), bool)
     solid[:, : -j0] = True  # floor
@@ -95,15 +105,7 @@ def build_particles(scene: Scene) -> Particles:
             raise SceneError(f"geometry.solid[{k}]: thinner than one particle spacing d0 = {d0} m")
         solid[max(a0 - i0, 0) : max(a1 - i0, 0), max(b0 - j0, 0) : max(b1 - j0, 0)] = True
         boxes.append(Box(a0 * d0, a1 * d0, b0 * d0, b1 * d0))
-    # Depth into the solid.  Beyond the lattice below (and on the sides of a walled tank) it is solid
-    # too, so the outer faces of the tank get no particles; a periodic lattice wraps in x.
-    pad = nl + 1
-    if periodic:
-        padded = np.pad(solid, ((pad, pad), (0, 0)), mode="wrap")
-        padded = np.pad(padded, ((0, 0), (pad, 0)), constant_values=True)
-    else:
-        padded = np.pad(solid, ((pad, pad), (pad, 0)), constant_values=True)
-    depth = ndimage.distance_transform_cdt(padded, metric="chessboard")[pad : pad + nx, pad:]
+    depth = _solid_depth(solid, nl + 1, periodic, shift)
     fluid = np.zeros_like(solid)
     for k, r in enumerate(g.fluid):
         a0, a1 = _snap(r.x[0], d0), _snap(r.x[1], d0)
@@ -128,14 +130,46 @@ def build_particles(scene: Scene) -> Particles:
         n_wall=len(pw),
         n_dummy=len(pd),
         solids=tuple(boxes),
-        interior=Box(0.0, n_len * d0, 0.0, math.inf),
+        interior=Box(0.0, n_len * d0, 0.0, n_hgt * d0 if periodic else math.inf),
     )
 
 
-def inside_solid(pos: np.ndarray, solids: tuple[Box, ...]) -> np.ndarray:
-    """True where a point lies strictly inside a solid region (behind a wall surface)."""
+def _solid_depth(solid: np.ndarray, pad: int, periodic: bool, shift: int) -> np.ndarray:
+    """Chessboard depth of each solid lattice cell below open space.
+
+    Below the lattice (and beside a walled tank) it is solid, so outer faces get no particles.  A
+    periodic lattice continues across the cut through the translation xi = (L, -s d0): upstream of
+    x = 0 lies the last columns raised by s rows, downstream of x = L the first columns lowered by s.
+    """
+    nx, ny = solid.shape
+    base = np.pad(solid, ((0, 0), (pad, 0)), constant_values=True)
+    if periodic:
+        nyp = base.shape[1]
+        left = np.ones((pad, nyp), bool)  # column i - nx seen at x < 0: row r holds row r - shift
+        right = np.zeros((pad, nyp), bool)  # column i + nx seen at x > L: row r holds row r + shift
+        for r in range(nyp):
+            if 0 <= r - shift < nyp:
+                left[:, r] = base[nx - pad :, r - shift]
+            if 0 <= r + shift < nyp:
+                right[:, r] = base[:pad, r + shift]
+            elif r + shift < 0:
+                right[:, r] = True
+        padded = np.vstack([left, base, right])
+    else:
+        padded = np.pad(base, ((pad, pad), (0, 0)), constant_values=True)
+    return ndimage.distance_transform_cdt(padded, metric="chessboard")[pad : pad + nx, pad:]
+
+
+def inside_solid(pos: np.ndarray, solids: tuple[Box, ...], margin: float = 0.0) -> np.ndarray:
+    """True where a point lies inside a solid region by more than ``margin`` (m).
+
+    A wall penetration is a fluid particle behind the centres of the first wall layer, i.e. deeper
+    than d0/2 into the solid (``margin = d0/2``): at a convex corner (a weir's crest) a particle
+    grazing the rounded particle representation may sit a fraction of d0 inside the nominal box.
+    """
     out = np.zeros(len(pos), bool)
     x, y = pos[:, 0], pos[:, 1]
+    m = margin
     for b in solids:
-        out |= (x > b.x0) & (x < b.x1) & (y > b.y0) & (y < b.y1)
+        out |= (x > b.x0 + m) & (x < b.x1 - m) & (y > b.y0 + m) & (y < b.y1 - m)
     return out

@@ -176,6 +176,52 @@ class Run:
 
 
 @dataclass(frozen=True)
+class Fishway:
+    """One pool of a pool-and-weir fishway with periodic ends (seed section 3, Fig. 3).
+
+    The pool floor is y = 0 over 0 <= x <= pool_length; the downstream weir occupies
+    [pool_length - weir_thickness, pool_length] x [0, weir_height] and its image across the
+    periodic cut, raised by the drop Delta = slope * pool_length, is the upstream weir.  Water fills
+    the pool at rest to ``fill_depth`` (above the crest, so that it starts to flow); the discharge is
+    an outcome of that volume, as in the seed.  A scene with ``[fishway]`` gets its tank, weir, water
+    and periodic boundary from it and must not declare them itself.
+    """
+
+    slope: float
+    """Mean slope S of the fishway (seed: 1/10 plunging, 1/15 streaming)."""
+    pool_length: float
+    """Crest-to-crest spacing L_p (m), also the periodic length."""
+    weir_height: float
+    """Crest height above the pool floor (m)."""
+    weir_thickness: float
+    """Streamwise thickness of a weir (m)."""
+    fill_depth: float
+    """Initial still-water depth above the pool floor (m).  Above the crest the water starts to flow;
+    at or below it the pool stays still (a test of the periodic boundary)."""
+    top: float
+    """Height of the open top above the pool floor (m): fluid above it counts as escaped."""
+    developed_from: float = 18.0
+    """Start of the developed period (s) over which means, spreads and the regime are taken
+    (seed: the flow is developed from about 18 s)."""
+    quiet_below: float = 0.0
+    """Height (m) below which the streaming pool should be nearly still (seed: y < 0.4 m); 0: no check."""
+    picture_times: tuple[float, ...] = ()
+    """Times (s) of the velocity-vector panels (seed Figs. 4-5); empty: every 0.5 s of the developed period."""
+
+    @property
+    def drop(self) -> float:
+        return self.slope * self.pool_length
+
+    @property
+    def crest_x(self) -> float:
+        return self.pool_length
+
+    @property
+    def mid_pool_x(self) -> float:
+        return 0.5 * (self.pool_length - self.weir_thickness)
+
+
+@dataclass(frozen=True)
 class SceneInfo:
     name: str
     description: str = ""
@@ -191,6 +237,8 @@ class Scene:
     fluid: Fluid = field(default_factory=Fluid)
     effects: Effects = field(default_factory=Effects)
     numerics: Numerics = field(default_factory=Numerics)
+    fishway: Fishway | None = None
+    """A pool-and-weir fishway pool; its geometry and periodic boundary are derived from it."""
 
     @property
     def name(self) -> str:
@@ -394,6 +442,8 @@ def check_scene(s: Scene) -> None:
         raise SceneError(
             f"scene.diagnostics: unknown {s.scene.diagnostics!r} (known: {', '.join(SCENE_DIAGNOSTICS)})"
         )
+    if s.scene.diagnostics == "fishway" and s.fishway is None:
+        raise SceneError("scene.diagnostics: 'fishway' needs a [fishway] table")
     if s.effects.gravity is not None and not all(map(math.isfinite, s.effects.gravity.acceleration)):
         raise SceneError("effects.gravity.acceleration: must be finite")
     pe = s.effects.periodic
@@ -405,9 +455,64 @@ def check_scene(s: Scene) -> None:
             raise SceneError("effects.periodic.length: shorter than two Laplacian radii")
 
 
+_FISHWAY_DERIVED = (("geometry", "tank"), ("geometry", "fluid"), ("geometry", "solid"), ("effects", "periodic"))
+
+
+def expand_fishway(tree: dict) -> dict:
+    """A tree with ``[fishway]`` gets the tank, weir, water and periodic boundary derived from it.
+
+    Fishway keys are checked first (one line naming the key); a scene that also declares one of the
+    derived tables is refused, since the two could disagree.
+    """
+    if "fishway" not in tree:
+        return tree
+    fw = _build(Fishway, tree["fishway"], "fishway") if isinstance(tree["fishway"], dict) else None
+    if fw is None:
+        raise SceneError(f"fishway: expected a table, got {tree['fishway']!r}")
+    for sec, key in _FISHWAY_DERIVED:
+        if key in tree.get(sec, {}):
+            raise SceneError(f"{sec}.{key}: derived from [fishway]; remove it from the scene")
+    for name in ("slope", "pool_length", "weir_height", "weir_thickness", "fill_depth", "top"):
+        _positive(getattr(fw, name), f"fishway.{name}")
+    if fw.weir_thickness >= 0.5 * fw.pool_length:
+        raise SceneError(f"fishway.weir_thickness: {fw.weir_thickness} m leaves no pool in {fw.pool_length} m")
+    if fw.top <= fw.fill_depth + fw.drop:
+        raise SceneError(f"fishway.top: {fw.top} m must be above fill_depth + drop ({fw.fill_depth + fw.drop:g} m)")
+    if fw.developed_from < 0 or fw.quiet_below < 0:
+        raise SceneError("fishway.developed_from and fishway.quiet_below: must be >= 0")
+    geometry = tree.get("geometry", {})
+    d0 = geometry.get("d0")
+    if isinstance(d0, (int, float)) and d0 > 0:
+        steps = fw.drop / d0
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            raise SceneError(
+                f"fishway.slope: the drop slope * pool_length = {fw.drop:g} m must be a whole number (>= 1) of "
+                f"d0 = {d0} m, so that the periodic images of wall particles sit on the lattice"
+            )
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in tree.items()}
+    L, tw = fw.pool_length, fw.weir_thickness
+    out["geometry"] = dict(geometry) | {
+        "tank": {"length": L, "height": fw.top, "side_walls": False},
+        "solid": [{"x": [L - tw, L], "y": [0.0, fw.weir_height]}],
+        "fluid": [{"x": [0.0, L], "y": [0.0, fw.fill_depth]}],
+    }
+    out["effects"] = dict(tree.get("effects", {})) | {"periodic": {"x0": 0.0, "length": L, "drop": fw.drop}}
+    return out
+
+
+def scene_file_tree(s: Scene) -> dict:
+    """The tree a run writes as scene.toml: what the scene file says (derived tables left out)."""
+    tree = scene_to_tree(s)
+    if s.fishway is not None:
+        for sec, key in _FISHWAY_DERIVED:
+            tree.get(sec, {}).pop(key, None)
+    return tree
+
+
 def scene_from_tree(tree: dict, source: str = "<scene>") -> Scene:
     """Build and check a :class:`Scene` from a parsed TOML tree."""
     try:
+        tree = expand_fishway(tree)
         s = _build(Scene, tree, "")
     except SceneError as e:
         raise SceneError(f"{source}: {e}") from None

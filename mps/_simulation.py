@@ -27,7 +27,7 @@ from ._geometry import build_particles, inside_solid
 from ._neighbours import NeighbourList
 from ._output import RunDirectory
 from ._pressure import make_solver, solve_pressure
-from ._scene import Scene, dump_toml, load_scene, scene_to_tree
+from ._scene import Scene, dump_toml, load_scene, scene_file_tree
 
 
 class SimulationError(RuntimeError):
@@ -72,6 +72,8 @@ class Simulation:
         self.p = np.zeros(self.n_total)
         self.n = np.zeros(self.n_total)
         self.status = np.zeros(self.n_solve, np.int8)
+        self.passes = np.zeros(self.n_fluid, np.int64)
+        """Net downstream crossings of the periodic cut per fluid particle."""
         self.t = 0.0
         self.steps = 0
         self.collisions = 0
@@ -264,7 +266,7 @@ class Simulation:
 
     def _wrap(self) -> None:
         for b in self.boundaries:
-            if b.wrap(self.pos, self.n_fluid):
+            if b.wrap(self.pos, self.n_fluid, self.passes):
                 self._force_rebuild = True
 
     def step(self, dt: float) -> None:
@@ -375,7 +377,7 @@ class Simulation:
         if self.out is None:
             return
         arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status,
-                  "neighbour_ref_pos": self.neighbours.ref_pos}
+                  "passes": self.passes, "neighbour_ref_pos": self.neighbours.ref_pos}
         meta = {
             "t": self.t,
             "steps": self.steps,
@@ -405,7 +407,7 @@ class Simulation:
         arrays, meta = rd.read_checkpoint()
         if meta["n_total"] != sim.n_total:
             raise SimulationError(f"{rd.path / rd.CHECKPOINT}: particle count does not match scene.toml")
-        for k in ("pos", "vel", "p", "n", "status"):
+        for k in ("pos", "vel", "p", "n", "status", "passes"):
             getattr(sim, k)[...] = arrays[k]
         sim.t, sim.steps, sim.output_index = meta["t"], meta["steps"], meta["output_index"]
         sim.rows, sim.frames = meta["rows"], [tuple(f) for f in meta["frames"]]
@@ -431,7 +433,7 @@ class Simulation:
         times = self.output_times()
         end = self.scene.run.end_time if until is None else min(until, self.scene.run.end_time)
         if self.out is not None and self.output_index == 0 and not self.rows:
-            self.out.write_scene(dump_toml(scene_to_tree(self.scene)))
+            self.out.write_scene(dump_toml(scene_file_tree(self.scene)))
             for line in self.plan():
                 self.log("plan | " + line)
         if self.output_index == 0 and not self.rows:

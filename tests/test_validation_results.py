@@ -1,7 +1,7 @@
 """Validation of results the make targets produced (``pytest -m validation``; MPS_RESULTS=results).
 
-These read a finished run; they do not run the solver.  ``make plunging`` runs them after the dam
-break (until the fishway arrives, issue 3).
+These read a finished run; they do not run the solver.  ``make plunging`` and ``make streaming``
+run the fishway ones (``-k plunging`` / ``-k streaming``), ``make dam_break`` the dam-break ones.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ A = 0.146  # m, column width of scenes/dam_break.toml
 def dam_break():
     run = RESULTS / "dam_break"
     if not (run / "summary.json").exists():
-        pytest.fail(f"{run}/summary.json missing: run `make plunging` first")
+        pytest.fail(f"{run}/summary.json missing: run `make dam_break` first")
     rows = list(csv.DictReader(open(run / "series.csv")))
     return json.loads((run / "summary.json").read_text()), rows
 
@@ -51,3 +51,67 @@ def test_dam_break_front_against_martin_moyce(dam_break):
     # the gate's late opening is ~0.1-0.2 in T.  Raw RMS within 0.35 a; with the stated shift 0.2 a.
     assert raw["rms"] < 0.35
     assert shifted["rms"] < 0.2
+
+
+# ---------------------------------------------------------------------------------------------
+# The fishway (issue 3): 24 s of each regime, measured by mps analyse (fishway.json).
+
+
+def _fishway(name: str):
+    run = RESULTS / name
+    for f in ("summary.json", "fishway.json", "series.csv"):
+        if not (run / f).exists():
+            pytest.fail(f"{run}/{f} missing: run `make {name}` first")
+    rows = list(csv.DictReader(open(run / "series.csv")))
+    return json.loads((run / "summary.json").read_text()), json.loads((run / "fishway.json").read_text()), rows
+
+
+@pytest.fixture(scope="module", params=["plunging", "streaming"])
+def fishway_run(request):
+    return request.param, *_fishway(request.param)
+
+
+def test_fishway_24_s_ran_soundly(fishway_run):
+    name, summary, _, rows = fishway_run
+    assert summary["status"] == "completed" and summary["t"] == pytest.approx(24.0)
+    assert summary["ppe"]["failures"] == 0  # every step's PPE converged (rechecked residual)
+    assert summary["max_wall_penetrations"] == 0
+    assert all(int(r["nonfinite"]) == 0 for r in rows)
+    # Count conserved: every fluid particle is in the periodic span or counted as escaped (open top).
+    assert all(int(r["in_span"]) == int(r["n_fluid"]) == summary["particles"]["fluid"] for r in rows)
+    print(f"{name}: escaped through the open top, at most {summary['max_escaped']} particles at an output time")
+
+
+def test_fishway_discharge_sections_agree(fishway_run):
+    name, _, fw, _ = fishway_run
+    # Mass conservation: the mean discharge through the crest and through the mid-pool section
+    # differ only by the change of the water stored between them over the period, which is at
+    # most a few particles per second: 5 % of q.
+    assert fw["q_mid_pool"] == pytest.approx(fw["q_crest"], rel=0.05)
+    # The seed's crest estimate (section-mean velocity x depth) agrees with the count within 25 %
+    # (the depth over a 4-particle crest is resolved to +-d0/2 of ~0.05 m).
+    assert fw["q_crest_velocity"] == pytest.approx(fw["q_crest"], rel=0.25)
+
+
+def test_plunging_regime():
+    _, fw, _ = _fishway("plunging")
+    print(f"plunging: Qt = {fw['Qt']:.3f}, R = {fw['R']:.2f} ({fw['regime']}), x_impact = {fw['x_impact']:.3f} m, "
+          f"circulation upstream {fw['circulation_upstream']:.3g}, main {fw['circulation_main']:.3g} m^2/s")
+    assert fw["Qt"] < 0.25  # Rajaratnam & Katopodis: plunging below 0.25 (seed: 0.24)
+    assert fw["regime"] == "plunging"  # from the velocity field (R >= 0.5), not from Qt
+    # Seed Fig. 4: the nappe hits the floor near x = 0.2 m; +-0.1 m (a fifth of the pool).
+    assert 0.1 <= fw["x_impact"] <= 0.3
+    # Clockwise eddy between the nappe and the upstream weir, counter-clockwise main eddy downstream.
+    assert fw["circulation_upstream"] < 0
+    assert fw["circulation_main"] > 0
+
+
+def test_streaming_regime():
+    _, fw, _ = _fishway("streaming")
+    print(f"streaming: Qt = {fw['Qt']:.3f}, R = {fw['R']:.2f} ({fw['regime']}), quiet ratio "
+          f"{fw['quiet_speed_ratio']:.3f}, surface peak at x = {fw['surface_peak_x']:.3f} m")
+    assert fw["Qt"] > 0.25  # seed: 1.48
+    assert fw["regime"] == "streaming"
+    # Seed Fig. 5: below y = 0.4 m the water is nearly still: mean time-mean speed there under a
+    # tenth of the crest velocity.
+    assert fw["quiet_speed_ratio"] < 0.1

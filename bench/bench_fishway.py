@@ -1,0 +1,80 @@
+"""Benchmark: the full 24 s fishway runs (plunging, streaming) -> bench/fishway.json.
+
+Each scene runs whole, frames off (the solver alone), after a warm-up step that keeps the numba
+compile out of the figures.  Targets (issue 3): plunging under 60 s, streaming under 4 minutes on
+the 2-core development machine.  Run: ``make bench`` or
+``python bench/bench_fishway.py --out bench/fishway.json [--scenes plunging] [--end-time 24]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import numba  # noqa: E402
+
+from mps import Simulation, load_scene  # noqa: E402
+
+TARGET_S = {"plunging": 60.0, "streaming": 240.0}
+
+
+def bench_scene(name: str, end_time: float) -> dict:
+    s = load_scene(ROOT / "scenes" / f"{name}.toml", ["run.frames=false", f"run.end_time={end_time!r}"])
+    warm = Simulation(s)
+    warm.step(warm.nominal_dt())  # compile / load the numba cache outside the timing
+    sim = Simulation(s)
+    t0 = time.perf_counter()
+    summary = sim.run()
+    wall = time.perf_counter() - t0
+    target = TARGET_S[name] * end_time / 24.0
+    return {
+        "scene": name,
+        "simulated_s": sim.t,
+        "wall_s": wall,
+        "target_wall_s": target,
+        "meets_target": wall < target,
+        "steps": sim.steps,
+        "fluid": sim.n_fluid,
+        "solved_particles": sim.n_solve,
+        "particle_steps_per_second": sim.n_solve * sim.steps / wall,
+        "ms_per_step": 1e3 * wall / sim.steps,
+        "ppe_mean_iterations": summary["ppe"]["mean_iterations"],
+        "time_shares": summary["time_shares"],
+        "status": summary["status"],
+    }
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "bench" / "fishway.json"))
+    ap.add_argument("--scenes", nargs="+", default=["plunging", "streaming"])
+    ap.add_argument("--end-time", type=float, default=24.0)
+    args = ap.parse_args()
+    results = []
+    for name in args.scenes:
+        r = bench_scene(name, args.end_time)
+        results.append(r)
+        print(f"{name}: {r['wall_s']:.1f} s wall for {r['simulated_s']:.1f} s ({r['steps']} steps, "
+              f"{r['particle_steps_per_second']:.0f} particle-steps/s); target {r['target_wall_s']:.0f} s: "
+              f"{'met' if r['meets_target'] else 'NOT met'}", flush=True)
+    out = {
+        "benchmark": "fishway_24s",
+        "machine": {"cpus": os.cpu_count(), "numba_threads": numba.get_num_threads(),
+                    "python": platform.python_version(), "numba": numba.__version__},
+        "results": results,
+    }
+    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
+    print(f"written {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,401 @@
+"""The pool-and-weir fishway: what a run measures and how the regime is told (seed section 3).
+
+Coordinates: the pool floor is y = 0 on 0 <= x < Lp, the flow runs in +x, the downstream weir is
+[Lp - t_w, Lp] x [0, P] and the periodic cut is the crest's downstream face x = Lp.
+
+Discharge per unit width q (m^2/s) is counted, not estimated: every fluid particle carries its
+net number of downstream crossings of the cut (``Simulation.passes``), so its unwrapped abscissa is
+X = x + passes Lp and the particles that crossed a section x_s between two output times are
+sum_i [floor((X_i - x_s)/Lp)] at the end minus the same at the start; each is d0^2 of water per
+unit width.  The crest section is the cut itself; a mid-pool section checks it (mass conservation
+makes their means agree over a developed period).  The seed's own estimate, the section-mean
+velocity over the weir times the depth there, is written too (``q_crest_velocity``).
+
+Regime index (seed eq. (18), Rajaratnam & Katopodis 1988): Qt = q / (S Lp^1.5 sqrt(g)), plunging
+below 0.25.  The regime the flow shows is decided from the time-mean velocity field, not from Qt:
+    R = (90th percentile of the time-mean speed in the floor layer y < P/4 of the pool)
+        / (time-mean streamwise velocity over the crest);
+plunging when R >= 0.5 (the jet from the upstream crest dives to the floor and runs along it with
+a speed of the order of the crest velocity), streaming when R < 0.5 (the fast flow skims along the
+surface and the floor layer is slow).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterable, Iterator
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._scene import Scene
+    from ._simulation import Simulation
+
+REGIME_THRESHOLD = 0.5
+"""R at and above which the flow is classified plunging (see module docstring)."""
+QT_PLUNGING_LIMIT = 0.25
+"""Rajaratnam & Katopodis (1988): plunging flow for Qt < 0.25 (seed eq. (18))."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Per output time (series.csv columns).
+
+
+def section_crossings(x: np.ndarray, passes: np.ndarray, x_s: float, length: float) -> int:
+    """Cumulative net count of particles that crossed the section x = x_s downstream:
+    sum_i floor((x_i + passes_i L - x_s) / L), up to a constant fixed at t = 0."""
+    return int(np.floor((x + passes * length - x_s) / length).sum())
+
+
+def crest_velocity(pos: np.ndarray, vel: np.ndarray, fw, d0: float) -> tuple[float, float]:
+    """Seed-style crest measurement: (mean u of the fluid particles over the crest, q estimate).
+
+    Particles in the column x in [Lp - t_w, Lp], y > P; each stands for d0 x d0 of water, so
+    q ~ sum(u d0^2) / t_w (section-mean velocity times depth).
+    """
+    L, tw, P = fw.pool_length, fw.weir_thickness, fw.weir_height
+    sel = (pos[:, 0] >= L - tw) & (pos[:, 0] < L) & (pos[:, 1] > P)
+    if not sel.any():
+        return 0.0, 0.0
+    u = vel[sel, 0]
+    return float(u.mean()), float(u.sum() * d0 * d0 / tw)
+
+
+def fishway_diagnostics(sim: "Simulation") -> dict[str, float]:
+    fw = sim.scene.fishway
+    d0 = sim.d0
+    nf = sim.n_fluid
+    pos, vel = sim.pos[:nf], sim.vel[:nf]
+    L = fw.pool_length
+    crest = int(sim.passes.sum())
+    mid = section_crossings(pos[:, 0], sim.passes, fw.mid_pool_x, L)
+    prev = sim.rows[-1] if sim.rows else None
+    q_crest = q_mid = 0.0
+    if prev is not None and sim.t > prev["t"]:
+        dt = sim.t - prev["t"]
+        q_crest = (crest - prev["crest_crossings"]) * d0 * d0 / dt
+        q_mid = (mid - prev["mid_crossings"]) * d0 * d0 / dt
+    u_crest, q_vel = crest_velocity(pos, vel, fw, d0)
+    g = abs(sim.scene.effects.gravity.acceleration[1]) if sim.scene.effects.gravity else 9.81
+    x_m = fw.mid_pool_x
+    col = np.abs(pos[:, 0] - x_m) < d0
+    level = float(pos[col, 1].max() + 0.5 * d0) if col.any() else 0.0
+    return {
+        "crest_crossings": crest,
+        "mid_crossings": mid,
+        "q_crest": q_crest,
+        "q_mid": q_mid,
+        "q_crest_velocity": q_vel,
+        "u_crest": u_crest,
+        "Qt": q_crest / (fw.slope * L**1.5 * math.sqrt(g)),
+        "level_mid_pool": level,
+        "in_span": int(((pos[:, 0] >= 0.0) & (pos[:, 0] < L)).sum()),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# Snapshots: fluid particles at the output times, from the frames a run wrote or from memory.
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    t: float
+    pos: np.ndarray
+    """(n, 2) fluid positions, m."""
+    vel: np.ndarray
+    """(n, 2) fluid velocities, m/s."""
+    n: np.ndarray
+    """Number density of each fluid particle (for telling spray from water)."""
+
+
+def snapshot_of(sim: "Simulation") -> Snapshot:
+    nf = sim.n_fluid
+    return Snapshot(sim.t, sim.pos[:nf].copy(), sim.vel[:nf].copy(), sim.n[:nf].copy())
+
+
+def read_frames(run_dir: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
+    """Fluid snapshots from a run's frames.pvd (frames at t >= t_min, in time order)."""
+    import meshio
+
+    run_dir = Path(run_dir)
+    pvd = run_dir / "frames.pvd"
+    if not pvd.exists():
+        raise FileNotFoundError(f"{pvd}: no frames (was the run made with run.frames = false?)")
+    entries = sorted((float(d.get("timestep")), d.get("file")) for d in ET.parse(pvd).getroot().iter("DataSet"))
+    for t, rel in entries:
+        if t < t_min - 1e-9:
+            continue
+        m = meshio.read(run_dir / rel)
+        fluid = m.point_data["kind"] == 0
+        yield Snapshot(t, m.points[fluid, :2], m.point_data["velocity"][fluid, :2],
+                       m.point_data["number_density"][fluid])
+
+
+# ---------------------------------------------------------------------------------------------
+# Developed-period analysis.
+
+
+class TimeMeanField:
+    """Time-mean velocity on a grid of cells (2 d0 square) over the developed snapshots.
+
+    U(cell) = sum of u over every particle found in the cell in every snapshot / their number;
+    ``wet`` is the fraction of snapshots in which the cell held water.
+    """
+
+    def __init__(self, fw, d0: float, cell: float | None = None):
+        self.cell = cell or 2.0 * d0
+        self.x0, self.x1 = 0.0, fw.pool_length
+        self.y0, self.y1 = -fw.drop, fw.top
+        self.nx = int(math.ceil((self.x1 - self.x0) / self.cell))
+        self.ny = int(math.ceil((self.y1 - self.y0) / self.cell))
+        self.su = np.zeros((self.nx, self.ny))
+        self.sv = np.zeros((self.nx, self.ny))
+        self.count = np.zeros((self.nx, self.ny))
+        self.wet_frames = np.zeros((self.nx, self.ny))
+        self.frames = 0
+
+    def _index(self, pos):
+        i = np.clip(((pos[:, 0] - self.x0) / self.cell).astype(int), 0, self.nx - 1)
+        j = np.clip(((pos[:, 1] - self.y0) / self.cell).astype(int), 0, self.ny - 1)
+        return i, j
+
+    def add(self, snap: Snapshot) -> None:
+        i, j = self._index(snap.pos)
+        np.add.at(self.su, (i, j), snap.vel[:, 0])
+        np.add.at(self.sv, (i, j), snap.vel[:, 1])
+        c = np.zeros_like(self.count)
+        np.add.at(c, (i, j), 1.0)
+        self.count += c
+        self.wet_frames += c > 0
+        self.frames += 1
+
+    @property
+    def centres(self) -> tuple[np.ndarray, np.ndarray]:
+        xc = self.x0 + (np.arange(self.nx) + 0.5) * self.cell
+        yc = self.y0 + (np.arange(self.ny) + 0.5) * self.cell
+        return xc, yc
+
+    def mean(self, min_wet: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+        """(U, V): time-mean velocity, NaN in cells wet in fewer than ``min_wet`` of the snapshots."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u = self.su / self.count
+            v = self.sv / self.count
+        dry = self.wet_frames < min_wet * max(self.frames, 1)
+        u[dry] = np.nan
+        v[dry] = np.nan
+        return u, v
+
+    def vorticity(self) -> np.ndarray:
+        """omega = dV/dx - dU/dy of the time-mean field by central differences (NaN next to dry
+        cells); negative is clockwise with x to the right and y up."""
+        u, v = self.mean()
+        h = self.cell
+        om = np.full_like(u, np.nan)
+        om[1:-1, 1:-1] = (v[2:, 1:-1] - v[:-2, 1:-1]) / (2 * h) - (u[1:-1, 2:] - u[1:-1, :-2]) / (2 * h)
+        return om
+
+    def circulation(self, x: tuple[float, float], y: tuple[float, float]) -> float:
+        """Gamma = sum of omega dA over the wet cells whose centres lie in the box (m^2/s)."""
+        xc, yc = self.centres
+        om = self.vorticity()
+        sel = (xc[:, None] >= x[0]) & (xc[:, None] < x[1]) & (yc[None, :] >= y[0]) & (yc[None, :] < y[1])
+        vals = om[sel]
+        vals = vals[np.isfinite(vals)]
+        return float(vals.sum() * self.cell**2)
+
+
+def surface_profile(snap: Snapshot, fw, d0: float, n0: float, bins: np.ndarray) -> np.ndarray:
+    """eta(x): in each x bin, the top of the water (highest particle centre + d0/2) among particles
+    with n >= 0.5 n0, so that detached spray does not count; NaN where a bin holds none."""
+    x, y = snap.pos[:, 0], snap.pos[:, 1]
+    keep = snap.n >= 0.5 * n0
+    k = np.digitize(x[keep], bins) - 1
+    eta = np.full(len(bins) - 1, np.nan)
+    yy = y[keep]
+    for b in range(len(bins) - 1):
+        sel = k == b
+        if sel.any():
+            eta[b] = yy[sel].max() + 0.5 * d0
+    return eta
+
+
+def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0: float) -> dict:
+    """The developed-period measurements of a fishway run (means over t >= developed_from).
+
+    ``rows`` are the series rows (dicts), ``snapshots`` the fluid states at the output times.
+    """
+    fw = scene.fishway
+    d0 = scene.geometry.d0
+    g = abs(scene.effects.gravity.acceleration[1]) if scene.effects.gravity else 9.81
+    t_dev = fw.developed_from
+    L, tw, P = fw.pool_length, fw.weir_thickness, fw.weir_height
+    t = np.array([r["t"] for r in rows], float)
+    dev = t >= t_dev - 1e-9
+    if dev.sum() < 3:
+        raise ValueError(f"fewer than 3 output times after fishway.developed_from = {t_dev} s")
+    i0 = int(np.argmax(dev))
+    ta, tb = t[i0], t[-1]
+    crest = np.array([r["crest_crossings"] for r in rows], float)
+    mid = np.array([r["mid_crossings"] for r in rows], float)
+    q_crest = (crest[-1] - crest[i0]) * d0 * d0 / (tb - ta)
+    q_mid = (mid[-1] - mid[i0]) * d0 * d0 / (tb - ta)
+    # Spread: the standard deviation of q over 1 s windows of the developed period.
+    edges = np.arange(ta, tb + 1e-9, 1.0)
+    windows = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        ia, ib = int(np.argmin(np.abs(t - a))), int(np.argmin(np.abs(t - b)))
+        if ib > ia:
+            windows.append((crest[ib] - crest[ia]) * d0 * d0 / (t[ib] - t[ia]))
+    q_vel = np.array([r["q_crest_velocity"] for r in rows], float)[dev]
+    u_crest = np.array([r["u_crest"] for r in rows], float)[dev]
+    qt_scale = fw.slope * L**1.5 * math.sqrt(g)
+
+    field = TimeMeanField(fw, d0)
+    bins = np.arange(0.0, L + 1e-9, 2 * d0)
+    profiles = []
+    for snap in snapshots:
+        if snap.t < t_dev - 1e-9:
+            continue
+        field.add(snap)
+        profiles.append(surface_profile(snap, fw, d0, n0, bins))
+    if field.frames == 0:
+        raise ValueError("no snapshots in the developed period")
+    prof = np.array(profiles)
+    with np.errstate(invalid="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            eta_mean = np.nanmean(prof, axis=0)
+            eta_std = np.nanstd(prof, axis=0)
+    xb = 0.5 * (bins[1:] + bins[:-1])
+
+    U, V = field.mean()
+    speed = np.hypot(U, V)
+    xc, yc = field.centres
+    X, Y = np.meshgrid(xc, yc, indexing="ij")
+    pool = (X < L - tw) & (X > 0)
+    floor_layer = pool & (Y > 0) & (Y < 0.25 * P) & np.isfinite(speed)
+    u_crest_mean = float(u_crest.mean())
+    floor_speed = float(np.percentile(speed[floor_layer], 90)) if floor_layer.any() else 0.0
+    ratio = floor_speed / u_crest_mean if u_crest_mean > 0 else math.inf
+    regime = "plunging" if ratio >= REGIME_THRESHOLD else "streaming"
+
+    # Nappe impact: where the time-mean flow is most strongly downward just above the floor.
+    band = pool & (Y > 0.1 * P) & (Y < 0.4 * P) & np.isfinite(V)
+    down = np.where(band, -V, -np.inf)
+    k = np.unravel_index(int(np.argmax(down)), down.shape)
+    x_impact = float(xc[k[0]])
+    impact_speed = float(down[k])
+    # Eddies: circulation of the time-mean field upstream and downstream of the impact, below the crest.
+    gamma_up = field.circulation((0.0, x_impact), (0.0, P))
+    gamma_main = field.circulation((x_impact, L - tw), (0.0, P))
+    # Quiet lower pool: mean time-mean speed below quiet_below, relative to the crest velocity.
+    quiet = None
+    if fw.quiet_below > 0:
+        low = pool & (Y > 0) & (Y < fw.quiet_below) & np.isfinite(speed)
+        quiet = float(speed[low].mean() / u_crest_mean) if low.any() and u_crest_mean > 0 else None
+    pool_bins = xb < L - tw
+    with np.errstate(invalid="ignore"):
+        peak = int(np.nanargmax(np.where(pool_bins, eta_mean, np.nan)))
+        trough = int(np.nanargmin(np.where(pool_bins, eta_mean, np.nan)))
+    return {
+        "developed_period_s": [float(ta), float(tb)],
+        "snapshots": field.frames,
+        "q_crest": q_crest,
+        "q_mid_pool": q_mid,
+        "q_spread_1s": float(np.std(windows)) if windows else None,
+        "q_windows_1s": windows,
+        "q_crest_velocity": float(q_vel.mean()),
+        "u_crest": u_crest_mean,
+        "Qt": q_crest / qt_scale,
+        "Qt_plunging_limit": QT_PLUNGING_LIMIT,
+        "Qt_says": "plunging" if q_crest / qt_scale < QT_PLUNGING_LIMIT else "streaming",
+        "regime": regime,
+        "regime_criterion": (
+            f"R = P90 time-mean speed in y < P/4 / time-mean crest velocity; plunging if R >= {REGIME_THRESHOLD}"
+        ),
+        "floor_speed_p90": floor_speed,
+        "R": ratio,
+        "x_impact": x_impact,
+        "impact_downward_speed": impact_speed,
+        "circulation_upstream": gamma_up,
+        "circulation_main": gamma_main,
+        "quiet_speed_ratio": quiet,
+        "surface_peak_x": float(xb[peak]),
+        "surface_trough_x": float(xb[trough]),
+        "surface_x": xb.tolist(),
+        "surface_mean": eta_mean.tolist(),
+        "surface_std": eta_std.tolist(),
+        "_field": field,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# A run directory's analysis: fishway.json and pictures/.
+
+
+def read_series(run_dir: str | Path) -> list[dict]:
+    import csv
+
+    path = Path(run_dir) / "series.csv"
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no series (not a run directory?)")
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
+
+
+def picture_times(fw, end_time: float) -> list[float]:
+    if fw.picture_times:
+        return [t for t in fw.picture_times if t <= end_time + 1e-9]
+    k0 = math.ceil((fw.developed_from + 0.5) / 0.5 - 1e-9)
+    return [0.5 * k for k in range(k0, int(math.floor(end_time / 0.5 + 1e-9)) + 1)]
+
+
+def analyse_run(run_dir: str | Path, log=print) -> dict:
+    """Analyse a finished (or partial) fishway run: writes ``fishway.json`` and ``pictures/*.png``
+    into the run directory and returns the measurements."""
+    from . import _pictures as pics
+    from ._output import write_json
+    from ._scene import load_scene
+    from ._simulation import Constants
+
+    run_dir = Path(run_dir)
+    scene = load_scene(run_dir / "scene.toml")
+    if scene.fishway is None:
+        raise ValueError(f"{run_dir / 'scene.toml'}: not a fishway scene (no [fishway] table)")
+    rows = read_series(run_dir)
+    n0 = Constants.of(scene).n0_nd
+    fw = scene.fishway
+    wanted = picture_times(fw, rows[-1]["t"])
+    panels = []
+
+    def snapshots():
+        for s in read_frames(run_dir, fw.developed_from):
+            if any(abs(s.t - w) < 1e-6 for w in wanted):
+                panels.append(s)
+            yield s
+
+    result = analyse(scene, rows, snapshots(), n0)
+    field = result.pop("_field")
+    out = {"scene": scene.name, **result}
+    write_json(run_dir / "fishway.json", out)
+    pdir = run_dir / "pictures"
+    title = scene.name
+    if panels:
+        pics.velocity_panels(panels, fw, pdir / "velocity.png", title)
+    pics.surface_profile(out, fw, pdir / "surface.png", title)
+    pics.discharge(rows, out, pdir / "discharge.png", title)
+    pics.mean_field(out | {"_field": field}, fw, pdir / "mean_velocity.png", title)
+    log(
+        f"{scene.name}: q = {out['q_crest']:.4g} m^2/s (mid-pool {out['q_mid_pool']:.4g}), Qt = {out['Qt']:.3f} "
+        f"({out['Qt_says']} by Qt), regime from the field: {out['regime']} (R = {out['R']:.2f}); "
+        f"x_impact = {out['x_impact']:.3f} m, circulation upstream {out['circulation_upstream']:.3g}, "
+        f"main {out['circulation_main']:.3g} m^2/s"
+        + (f", quiet ratio {out['quiet_speed_ratio']:.3f}" if out["quiet_speed_ratio"] is not None else "")
+    )
+    log(f"pictures in {pdir}/ (velocity.png, surface.png, discharge.png, mean_velocity.png); fishway.json")
+    return out

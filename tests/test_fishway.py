@@ -1,0 +1,212 @@
+"""The fishway scenes: derived geometry, the shifted periodic lattice, discharge counting, analysis."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mps import SceneError, Simulation
+from mps._fishway import REGIME_THRESHOLD, Snapshot, TimeMeanField, analyse, section_crossings
+from mps._geometry import DUMMY, FLUID, WALL
+from mps._scene import dump_toml, scene_file_tree, scene_from_tree
+
+from .conftest import scene
+
+
+@pytest.mark.parametrize("name", ["plunging", "streaming"])
+def test_fishway_scene_derives_geometry_and_periodic_drop(name):
+    s = scene(name)
+    fw = s.fishway
+    assert s.effects.periodic.length == fw.pool_length
+    assert s.effects.periodic.drop == pytest.approx(fw.slope * fw.pool_length)
+    assert not s.geometry.tank.side_walls
+    (weir,) = s.geometry.solid
+    assert weir.x == (fw.pool_length - fw.weir_thickness, fw.pool_length)
+    # The run's scene.toml states only what the file said; loading it again gives the same scene.
+    again = scene_from_tree(__import__("tomllib").loads(dump_toml(scene_file_tree(s))))
+    assert again == s
+
+
+def test_fishway_particle_counts_near_the_seed():
+    # Seed: about 960 (plunging) and 3590 (streaming) particles; the reconstruction holds the water
+    # volume within 5 % (the count is set by the fill, a whole number of lattice rows).
+    assert Simulation(scene("plunging")).n_fluid == pytest.approx(960, rel=0.05)
+    assert Simulation(scene("streaming")).n_fluid == pytest.approx(3590, rel=0.05)
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("geometry.tank={length = 1.0, height = 1.0}", "geometry.tank"),
+        ("effects.periodic={x0 = 0.0, length = 0.5}", "effects.periodic"),
+        ("fishway.slope=0.093", "fishway.slope"),  # drop 0.0465 m is not a whole number of d0
+        ("fishway.top=0.2", "fishway.top"),
+        ("fishway.weir_thickness=0.3", "fishway.weir_thickness"),
+        ("fishway.pool_length=-1", "fishway.pool_length"),
+        ("fishway.crest=1", "fishway.crest"),
+    ],
+)
+def test_fishway_bad_input_names_the_key(override, key):
+    with pytest.raises(SceneError, match=key.replace(".", r"\.")):
+        scene("plunging", override)
+
+
+@pytest.mark.parametrize("name", ["plunging", "streaming"])
+def test_shifted_periodic_lattice_gives_every_wall_particle_a_full_number_density(name):
+    """The weir's images across the cut are raised by Delta; with the shift in the wall/dummy
+    classification every wall particle (fluid side, weir faces, the downstream face down to the
+    next pool's floor) sees a full lattice: n = n0 to round-off.  The pool is filled above the
+    crest + Delta + re so that no wall particle borders open space at t = 0."""
+    fw0 = scene(name).fishway
+    sim = Simulation(scene(name, f"fishway.fill_depth={fw0.weir_height + fw0.drop + 0.03!r}"))
+    c = sim.consts
+    n_wall = sim.n[sim.n_fluid : sim.n_solve]
+    assert n_wall.min() >= (1 - 1e-9) * c.n0_nd
+    # The weir's downstream face (x = Lp) is walled from the next pool's floor (-Delta) to the crest.
+    fw = sim.scene.fishway
+    kind = sim.particles.kind
+    face = (np.abs(sim.pos[:, 0] - (fw.pool_length - 0.5 * sim.d0)) < 1e-9) & (kind == WALL)
+    ys = np.sort(sim.pos[face, 1])
+    assert ys.min() < -fw.drop and ys.max() > fw.weir_height - sim.d0
+    # No fluid inside the weir and no particle of any kind at the same place as another.
+    assert not (kind == DUMMY).sum() == 0
+    key = np.round(sim.pos / sim.d0 * 2).astype(int)
+    assert len(np.unique(key, axis=0)) == len(key)
+    assert (kind == FLUID).sum() == sim.n_fluid
+
+
+def test_section_crossings_counts_net_passages():
+    L = 1.0
+    x = np.array([0.2, 0.7, 0.9])
+    passes = np.array([0, 0, 0])
+    c0 = section_crossings(x, passes, 0.5, L)
+    # particle 0 moves past 0.5 (+1), particle 1 goes back upstream of it (-1), particle 2 wraps
+    # across the cut to 0.1 (passes += 1) without reaching 0.5 again (0); then it does (+1).
+    x2 = np.array([0.6, 0.4, 0.1])
+    passes2 = np.array([0, 0, 1])
+    assert section_crossings(x2, passes2, 0.5, L) - c0 == 0
+    x3 = np.array([0.6, 0.4, 0.55])
+    assert section_crossings(x3, passes2, 0.5, L) - c0 == 1
+    # The crest section (the cut) counts the wraps alone.
+    assert section_crossings(x2, passes2, L, L) - section_crossings(x, passes, L, L) == 1
+
+
+def _uniform_snapshots(fw, d0, u_surface, u_floor, times):
+    """Synthetic developed flow: a lattice of water below y = P + h with speed varying linearly
+    from u_floor at the floor to u_surface at the top (no eddies)."""
+    L, P = fw.pool_length, fw.weir_height
+    xs = np.arange(0.5 * d0, L, d0)
+    ys = np.arange(0.5 * d0, P + 0.05, d0)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    keep = ~((X > L - fw.weir_thickness) & (Y < P))
+    pos = np.column_stack([X[keep], Y[keep]])
+    u = u_floor + (u_surface - u_floor) * pos[:, 1] / (P + 0.05)
+    vel = np.column_stack([u, np.zeros_like(u)])
+    return [Snapshot(t, pos, vel, np.full(len(pos), 10.0)) for t in times]
+
+
+@pytest.mark.parametrize("u_floor, regime", [(0.05, "streaming"), (0.9, "plunging")])
+def test_regime_criterion_reads_the_velocity_field(u_floor, regime):
+    s = scene("plunging")
+    fw, d0 = s.fishway, s.geometry.d0
+    times = [18.0 + 0.1 * k for k in range(11)]
+    snaps = _uniform_snapshots(fw, d0, 1.0, u_floor, times)
+    rows = [{"t": t, "crest_crossings": 100 * k, "mid_crossings": 100 * k, "q_crest_velocity": 0.01,
+             "u_crest": 1.0} for k, t in enumerate(times)]
+    out = analyse(s, rows, snaps, n0=6.0)
+    assert out["regime"] == regime
+    assert (out["R"] >= REGIME_THRESHOLD) == (regime == "plunging")
+    # 100 particles of d0^2 every 0.1 s: q = 0.1 m^2/s exactly, on both sections.
+    assert out["q_crest"] == pytest.approx(100 * d0 * d0 / 0.1)
+    assert out["q_mid_pool"] == pytest.approx(out["q_crest"])
+    g = 9.81
+    assert out["Qt"] == pytest.approx(out["q_crest"] / (fw.slope * fw.pool_length**1.5 * math.sqrt(g)))
+
+
+def test_circulation_sign_of_a_solid_body_vortex():
+    """Gamma = integral of omega dA: a counter-clockwise vortex (omega = 2 Omega > 0) over a box of
+    area A gives 2 Omega A; clockwise gives the opposite sign."""
+    s = scene("plunging")
+    fw, d0 = s.fishway, s.geometry.d0
+    L = fw.pool_length
+    xs = np.arange(0.5 * d0, L, d0 / 2)
+    ys = np.arange(0.5 * d0, 0.2, d0 / 2)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel()])
+    for omega in (2.0, -2.0):
+        f = TimeMeanField(fw, d0)
+        c = np.array([0.25, 0.1])
+        vel = omega * np.column_stack([-(pos[:, 1] - c[1]), pos[:, 0] - c[0]])
+        f.add(Snapshot(0.0, pos, vel, np.ones(len(pos))))
+        box = ((0.1, 0.4), (0.04, 0.16))
+        gamma = f.circulation(*box)
+        area = 0.3 * 0.12
+        assert gamma == pytest.approx(2 * omega * area, rel=0.1)  # cell-centre box edges: +-1 cell
+
+
+def _channel(drop: float, gravity_x: float, end_time: float):
+    """A periodic channel without weirs: water 0.05 m deep over a floor 0.3 m long.  With a drop
+    it is a staircase (the floor steps down by Delta at the cut); otherwise gravity is tilted."""
+    return scene_from_tree({
+        "scene": {"name": "channel"},
+        "geometry": {"d0": 0.01, "tank": {"length": 0.3, "height": 0.3, "side_walls": False},
+                     "fluid": [{"x": [0.0, 0.3], "y": [0.0, 0.05]}]},
+        "effects": {"gravity": {"acceleration": [gravity_x, -9.81]},
+                    "periodic": {"x0": 0.0, "length": 0.3, "drop": drop}},
+        "numerics": {"source_relaxation": 0.2, "collision": {}},
+        "run": {"end_time": end_time, "output_interval": 0.1, "frames": False},
+    })
+
+
+# Tilted gravity: the layer accelerates freely, ~1700 crossings in 1.2 s.  Staircase: each step
+# dissipates, ~450 crossings in 1.5 s (measured); each case must reach two thirds of that.
+@pytest.mark.parametrize("drop, gravity_x, end_time, at_least", [(0.0, 4.0, 1.2, 1000), (0.05, 0.0, 1.5, 300)],
+                         ids=["tilted", "staircase"])
+def test_thousands_of_crossings_conserve_particles(drop, gravity_x, end_time, at_least):
+    """Count and mass are conserved across the cut: every particle stays in the span, none is lost
+    or duplicated, none ends inside a wall, and the water is not compressed (interior number
+    density stays at n0 within the 3 % that standard MPS carries)."""
+    sim = Simulation(_channel(drop, gravity_x, end_time=end_time))
+    n_before = sim.n_fluid
+    summary = sim.run()
+    assert summary["status"] == "completed" and summary["ppe"]["failures"] == 0
+    crossings = int(np.abs(sim.passes).sum())
+    assert crossings >= at_least
+    x = sim.pos[: sim.n_fluid, 0]
+    assert sim.n_fluid == n_before and ((x >= 0) & (x < 0.3)).all()
+    assert summary["max_wall_penetrations"] == 0 and summary["diagnostics"]["nonfinite"] == 0
+    inner = sim.status[: sim.n_fluid] == 0  # not free surface
+    ratio = sim.n[: sim.n_fluid][inner].mean() / sim.consts.n0_nd
+    assert abs(ratio - 1.0) < 0.03
+
+
+@pytest.fixture(scope="module")
+def still_pool():
+    """The plunging pool filled to 0.125 m, below its crest (0.15 m at d0 = 0.025 m), for 1.5 s."""
+    s = scene("plunging", "geometry.d0=0.025", "fishway.fill_depth=0.125", "run.end_time=1.5",
+              "run.frames=false", "run.output_interval=0.05")
+    sim = Simulation(s)
+    sim.run()
+    return sim
+
+
+def test_still_pool_below_the_crest_never_reaches_it(still_pool):
+    """With the periodic cut on, water below the crest never crosses it and every particle stays
+    in the pool."""
+    rows = still_pool.rows
+    assert all(r["crest_crossings"] == 0 for r in rows)
+    assert all(r["in_span"] == r["n_fluid"] == still_pool.n_fluid for r in rows)
+    assert (still_pool.passes == 0).all()
+
+
+@pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity noise "
+                   "grows from rest to ~0.1 m/s rms, max ~0.4 m/s within 1.5 s")
+def test_still_pool_stays_at_rest(still_pool):
+    """The seed's still pool must stay still: spurious speeds within 5 % of sqrt(g h), the level
+    at mid-pool within one lattice row."""
+    speeds = [r["max_speed"] for r in still_pool.rows]
+    assert max(speeds) < 0.05 * math.sqrt(9.81 * 0.125), speeds
+    levels = [r["level_mid_pool"] for r in still_pool.rows]
+    assert max(levels) - min(levels) <= 1.01 * still_pool.d0
