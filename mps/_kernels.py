@@ -108,6 +108,38 @@ def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
     return start, nbr, img
 
 
+@njit(cache=True, parallel=True)
+def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
+    """The entries of a Verlet list within rc_near of their row particle, as a CSR list of their own
+    (same order): loops with the short radius (number density, gradient, collision) then skip the
+    pairs that only the Laplacian's longer radius needs."""
+    rc2 = rc_near * rc_near
+    counts = np.zeros(n_rows + 1, np.int64)
+    for i in prange(n_rows):
+        c = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
+            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            if dx * dx + dy * dy < rc2:
+                c += 1
+        counts[i + 1] = c
+    near_start = np.cumsum(counts)
+    near_nbr = np.empty(near_start[-1], np.int32)
+    near_img = np.empty(near_start[-1], np.int8)
+    for i in prange(n_rows):
+        q = near_start[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
+            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            if dx * dx + dy * dy < rc2:
+                near_nbr[q] = j
+                near_img[q] = img[k]
+                q += 1
+    return near_start, near_nbr, near_img
+
+
 @njit(cache=True)
 def max_displacement(pos, ref, n):
     """Largest |pos - ref| over the first n particles (the moving ones)."""
@@ -584,3 +616,121 @@ def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, resti
                 pos[i, 0] -= dt * jmp * nx
                 pos[i, 1] -= dt * jmp * ny
     return count
+
+
+# ---------------------------------------------------------------------------------------------
+# Two-level preconditioned CG in one call: the coarse solve uses the LU factors SuperLU computed
+# (Pr A_c Pc = L U), so no step of the iteration returns to Python.
+
+
+@njit(cache=True)
+def lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, b, work, x):
+    """x = A^-1 b from Pr A Pc = L U (scipy's SuperLU factors, CSC with sorted row indices;
+    L unit lower, U upper triangular): L U y = Pr b, x = Pc y."""
+    n = b.shape[0]
+    for i in range(n):
+        work[perm_r[i]] = b[i]
+    for j in range(n):  # forward: L y = w (unit diagonal stored first in each column)
+        yj = work[j]
+        for q in range(l_ptr[j], l_ptr[j + 1]):
+            i = l_idx[q]
+            if i > j:
+                work[i] -= l_val[q] * yj
+    for j in range(n - 1, -1, -1):  # backward: U y = w (diagonal last in each column)
+        d = u_val[u_ptr[j + 1] - 1]
+        yj = work[j] / d
+        work[j] = yj
+        for q in range(u_ptr[j], u_ptr[j + 1] - 1):
+            work[u_idx[q]] -= u_val[q] * yj
+    for i in range(n):
+        x[i] = work[perm_c[i]]
+
+
+@njit(cache=True)
+def _two_level_precondition(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
+                            perm_r, perm_c, z):
+    rc[:] = 0.0
+    n = r.shape[0]
+    for i in range(n):
+        if agg[i] >= 0:
+            rc[agg[i]] += r[i]
+    if rc.shape[0] > 0:
+        lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+    for i in range(n):
+        v = inv_diag[i] * r[i]
+        if agg[i] >= 0:
+            v += zc[agg[i]]
+        z[i] = v
+
+
+@njit(cache=True)
+def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_idx, l_val, u_ptr, u_idx,
+                  u_val, perm_r, perm_c, rtol, max_iterations):
+    """CG on A x = b (in place on x) with M^-1 = D^-1 + P A_c^-1 P^T; returns the iterations."""
+    n = b.shape[0]
+    nb2 = 0.0
+    for i in range(n):
+        nb2 += b[i] * b[i]
+    if nb2 == 0.0:
+        x[:] = 0.0
+        return 0
+    r = np.empty(n)
+    for row in range(n):
+        s = 0.0
+        for q in range(indptr[row], indptr[row + 1]):
+            s += data[q] * x[indices[q]]
+        r[row] = b[row] - s
+    rc = np.empty(n_agg)
+    zc = np.empty(n_agg)
+    work = np.empty(n_agg)
+    z = np.empty(n)
+    _two_level_precondition(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
+                            perm_r, perm_c, z)
+    p = z.copy()
+    ap = np.empty(n)
+    rz = 0.0
+    rr = 0.0
+    for i in range(n):
+        rz += r[i] * z[i]
+        rr += r[i] * r[i]
+    tol2 = rtol * rtol * nb2
+    it = 0
+    while rr > tol2 and it < max_iterations:
+        pap = 0.0
+        for row in range(n):
+            s = 0.0
+            for q in range(indptr[row], indptr[row + 1]):
+                s += data[q] * p[indices[q]]
+            ap[row] = s
+            pap += p[row] * s
+        if pap <= 0.0:
+            break
+        alpha = rz / pap
+        rr = 0.0
+        for i in range(n):
+            x[i] += alpha * p[i]
+            r[i] -= alpha * ap[i]
+            rr += r[i] * r[i]
+        _two_level_precondition(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
+                                perm_r, perm_c, z)
+        rz_new = 0.0
+        for i in range(n):
+            rz_new += r[i] * z[i]
+        beta = rz_new / rz
+        for i in range(n):
+            p[i] = z[i] + beta * p[i]
+        rz = rz_new
+        it += 1
+    return it
+
+
+@njit(cache=True)
+def csr_diagonal(indptr, indices, data):
+    """The diagonal of a CSR matrix (0 where a row stores none)."""
+    n = indptr.shape[0] - 1
+    d = np.zeros(n)
+    for row in range(n):
+        for q in range(indptr[row], indptr[row + 1]):
+            if indices[q] == row:
+                d[row] += data[q]
+    return d

@@ -20,8 +20,11 @@ class NeighbourList:
     ``update`` rebuilds it when needed (or when forced, e.g. after a periodic wrap).
     """
 
-    def __init__(self, cutoff: float, skin: float, n_rows: int, n_moving: int, translation=None):
+    def __init__(self, cutoff: float, skin: float, n_rows: int, n_moving: int, translation=None,
+                 near_cutoff: float | None = None):
         self.cutoff = float(cutoff)
+        self.near_cutoff = None if near_cutoff is None or near_cutoff >= cutoff else float(near_cutoff)
+        """A shorter radius with a sub-list of its own (``near_arrays``), valid as long as the full one."""
         self.skin = float(skin)
         self.rc = self.cutoff + self.skin
         self.n_rows = int(n_rows)
@@ -34,6 +37,7 @@ class NeighbourList:
         self.translation = translation
         self.periodic_x = None  # (x0, length) when periodic
         self.start = self.nbr = self.img = None
+        self.near = None
         self.ref_pos = None
         self.builds = 0
 
@@ -65,6 +69,9 @@ class NeighbourList:
         self.start, self.nbr, self.img = K.verlet_list(
             pos, self.n_rows, entry_pos, idx, img, cell_start, order, lo[0], lo[1], cell, nx, ny, self.rc
         )
+        if self.near_cutoff is not None:
+            self.near = K.near_sublist(pos, self.images, self.start, self.nbr, self.img, self.n_rows,
+                                       self.near_cutoff + self.skin)
         self.ref_pos = pos[: self.n_moving].copy()
         self.builds += 1
 
@@ -83,3 +90,10 @@ class NeighbourList:
     def arrays(self):
         """(images, start, nbr, img): the arguments every operator kernel takes."""
         return self.images, self.start, self.nbr, self.img
+
+    @property
+    def near_arrays(self):
+        """The same for the pairs within ``near_cutoff + skin`` (all pairs without a near cutoff)."""
+        if self.near is None:
+            return self.arrays
+        return (self.images, *self.near)

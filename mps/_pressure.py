@@ -177,55 +177,31 @@ class TwoLevelCG(ReusedSetup):
             rows = np.nonzero(unknown)[0]
             pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], self.n_agg))
             self.lu = spla.splu((pmat.T @ a @ pmat).tocsc())
+            lo, up = self.lu.L.tocsc(), self.lu.U.tocsc()
+            lo.sort_indices()
+            up.sort_indices()
+            self.factors = (lo.indptr, lo.indices, lo.data, up.indptr, up.indices, up.data,
+                            self.lu.perm_r.astype(np.int64), self.lu.perm_c.astype(np.int64))
+        else:
+            empty_i, empty_f = np.zeros(1, np.int32), np.zeros(0)
+            self.factors = (empty_i, empty_i[:0], empty_f, empty_i, empty_i[:0], empty_f,
+                            np.zeros(0, np.int64), np.zeros(0, np.int64))
         self.set_up(a.shape[0])
 
     def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
         if pos is None:
             return JacobiCG().solve(indptr, indices, data, b, x, rtol, max_iterations)
         n = len(b)
-        nb = np.sqrt(K.dot(b, b))
-        if nb == 0.0:
-            x[:] = 0.0
+        if n == 0:
             return 0
-        a = _matrix(indptr, indices, data)
-        diag = a.diagonal()
+        diag = K.csr_diagonal(indptr, indices, data)
         unknown = (np.diff(indptr) > 1) | (diag != 1.0)  # identity rows (off the system) hold only 1
         fresh = self.needs_setup(n)
         if fresh:
-            self._setup(a, pos, d0, unknown)
-        inv_diag = 1.0 / diag
+            self._setup(_matrix(indptr, indices, data), pos, d0, unknown)
         agg = np.where(unknown, self.agg, -1)  # rows gone off the system leave the coarse space
-        rc = np.empty(self.n_agg)
-        z = np.empty(n)
-
-        def precondition(r):
-            if self.lu is not None:
-                K.restrict_to_aggregates(agg, r, rc)
-                zc = self.lu.solve(rc)
-            else:
-                zc = rc
-            K.two_level_apply(agg, zc, inv_diag, r, z)
-            return z
-
-        ap = np.empty(n)
-        K.csr_matvec(indptr, indices, data, x, ap)
-        r = b - ap
-        rr = K.dot(r, r)
-        tol2 = (rtol * nb) ** 2
-        p = precondition(r).copy()
-        rz = K.dot(r, p)
-        it = 0
-        while rr > tol2 and it < max_iterations:
-            K.csr_matvec(indptr, indices, data, p, ap)
-            pap = K.dot(p, ap)
-            if pap <= 0.0:
-                break
-            rr = K.cg_step(x, r, p, ap, rz / pap)
-            zz = precondition(r)
-            rz_new = K.dot(r, zz)
-            K.cg_direction(p, zz, rz_new / rz)
-            rz = rz_new
-            it += 1
+        it = K.pcg_two_level(indptr, indices, data, b, x, 1.0 / diag, agg, self.n_agg, *self.factors,
+                             rtol, max_iterations)
         return self.record(it, fresh)
 
 

@@ -155,6 +155,10 @@ class Numerics:
     source_relaxation: float = 1.0
     """gamma, the weight of the density deviation (n* - n0)/n0 in the PPE source; 1 with 'density' is
     seed eq. (13); Koshizuka's sample code uses 0.2; mixed sources use about 0.01-0.1."""
+    divergence_relaxation: float = 1.0
+    """Weight of the velocity-divergence term of the 'mixed' source: the wide Laplacian (re 4.1 d0)
+    and the narrow gradient/divergence (re 2.1 d0) make the projection overshoot fine-scale modes,
+    so a full weight can amplify them (measured: README "MPS numerics")."""
     compressibility: float = 0.0
     """Artificial compressibility kappa (1/Pa): lap p - (rho kappa / dt^2) p = source (Ikeda et al.);
     0 is the incompressible seed form; water's true value is 4.5e-10."""
@@ -403,6 +407,8 @@ def check_scene(s: Scene) -> None:
     _positive(n.dt_max, "numerics.dt_max")
     if not 0.0 < n.source_relaxation <= 1.0:
         raise SceneError(f"numerics.source_relaxation: must be in (0, 1], got {n.source_relaxation}")
+    if not 0.0 < n.divergence_relaxation <= 1.0:
+        raise SceneError(f"numerics.divergence_relaxation: must be in (0, 1], got {n.divergence_relaxation}")
     if n.compressibility < 0:
         raise SceneError(f"numerics.compressibility: must be >= 0, got {n.compressibility}")
     if n.collision is not None:

@@ -88,6 +88,7 @@ class Simulation:
             n_rows=self.n_solve,
             n_moving=self.n_fluid,
             translation=None if periodic is None else periodic.translation,
+            near_cutoff=self.consts.re_nd,
         )
         if periodic is not None:
             self.neighbours.set_periodic_span(periodic.x0, periodic.length)
@@ -113,7 +114,7 @@ class Simulation:
         self._force_rebuild = False
         self._last_checkpoint_wall = time.perf_counter()
         self.neighbours.update(self.pos)
-        K.number_density(self.pos, *self.neighbours.arrays, self.n_solve, self.consts.re_nd, self.n)
+        K.number_density(self.pos, *self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
 
     # ---------------------------------------------------------------------------------------
     def plan(self) -> list[str]:
@@ -128,7 +129,8 @@ class Simulation:
             "predict: " + (", ".join(e.describe() for e in self.accelerations) or "no acceleration effects"),
             f"detect surface: n* < {num.beta:g} n0"
             + (f" and fewer than {self._min_count} neighbours within re" if self._min_count else ""),
-            f"pressure source: {num.source} (gamma = {num.source_relaxation:g})"
+            f"pressure source: {num.source} (gamma = {num.source_relaxation:g}"
+            + (f", divergence weight {num.divergence_relaxation:g})" if num.source == "mixed" else ")")
             + (f", compressibility {num.compressibility:g} 1/Pa" if num.compressibility else ""),
             f"solve pressure: {num.pressure.solver}, rtol {num.pressure.rtol:g}, max {num.pressure.max_iterations} "
             f"iterations, warm start{', negative pressure clipped' if num.clip_negative_pressure else ''}",
@@ -191,7 +193,7 @@ class Simulation:
             self._update_neighbours()
             with self._timed("collision"):
                 self.collisions += K.collide(
-                    self.pos, self.vel, *self.neighbours.arrays, nf, self.n_solve,
+                    self.pos, self.vel, *self.neighbours.near_arrays, nf, self.n_solve,
                     col.distance * self.d0, col.restitution, dt,
                 )
 
@@ -199,7 +201,7 @@ class Simulation:
         self._update_neighbours()
         with self._timed("detect_surface"):
             num = self.scene.numerics
-            K.number_density(self.pos, *self.neighbours.arrays, self.n_solve, self.consts.re_nd, self.n)
+            K.number_density(self.pos, *self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
             K.ppe_status(
                 self.pos, *self.neighbours.arrays, self.n_fluid, self.n_solve, self.n,
                 num.beta * self.consts.n0_nd, self.consts.re_nd, self._min_count, self.consts.re_lap, self.status,
@@ -216,10 +218,10 @@ class Simulation:
             if num.source == "mixed":
                 div = np.empty(self.n_solve)
                 K.velocity_divergence(
-                    self.pos, self.vel, *self.neighbours.arrays, self.n_solve, self.n_solve, c.re_nd,
+                    self.pos, self.vel, *self.neighbours.near_arrays, self.n_solve, self.n_solve, c.re_nd,
                     self.grad_coeff, div,
                 )
-                source -= dt * div
+                source -= num.divergence_relaxation * dt * div
             indptr, indices, data, b = K.assemble_ppe(
                 self.pos, *self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
                 scale * num.compressibility,
@@ -256,7 +258,7 @@ class Simulation:
         with self._timed("correct"):
             grad = np.empty((nf, 2))
             K.pressure_gradient(
-                self.pos, *self.neighbours.arrays, nf, self.n_solve, self.p, self.consts.re_nd,
+                self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
                 self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
             )
             du = (-dt / self.scene.fluid.density) * grad

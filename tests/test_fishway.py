@@ -201,8 +201,8 @@ def test_still_pool_below_the_crest_never_reaches_it(still_pool):
     assert (still_pool.passes == 0).all()
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity noise "
-                   "grows from rest to ~0.1 m/s rms, max ~0.4 m/s within 1.5 s")
+@pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity noise at d0 = 0.025 m "
+                   "reaches 0.1-0.26 m/s max within 1.5 s")
 def test_still_pool_stays_at_rest(still_pool):
     """The seed's still pool must stay still: spurious speeds within 5 % of sqrt(g h), the level
     at mid-pool within one lattice row."""
@@ -210,3 +210,31 @@ def test_still_pool_stays_at_rest(still_pool):
     assert max(speeds) < 0.05 * math.sqrt(9.81 * 0.125), speeds
     levels = [r["level_mid_pool"] for r in still_pool.rows]
     assert max(levels) - min(levels) <= 1.01 * still_pool.d0
+
+
+def _still_pool_rms(*overrides) -> tuple[float, dict]:
+    """RMS speed (m/s) after 1 s in the plunging pool filled below its crest at d0 = 0.01 m."""
+    s = scene("plunging", "fishway.fill_depth=0.12", "run.end_time=1.0", "run.output_interval=0.5",
+              "run.frames=false", *overrides)
+    sim = Simulation(s)
+    summary = sim.run()
+    v = sim.vel[: sim.n_fluid]
+    return float(np.sqrt((v * v).sum(axis=1).mean())), summary
+
+
+def test_fishway_numerics_are_quieter_than_the_standard_set():
+    """The fishway scenes' numerics (re 3.1 d0, mixed source with the divergence weighted 0.5) were
+    chosen because the seed's standard set (re 2.1 / 4.1 d0, density source 0.2) makes a still pool
+    churn; this keeps that claim measured.  Measured at 1 s: 0.035 m/s against 0.111 m/s."""
+    quiet, summary = _still_pool_rms()
+    standard, _ = _still_pool_rms("numerics.re_number_density=2.1", "numerics.re_laplacian=4.1",
+                                  'numerics.source="density"', "numerics.source_relaxation=0.2")
+    assert summary["ppe"]["failures"] == 0 and summary["diagnostics"]["nonfinite"] == 0
+    assert quiet < 0.6 * standard, (quiet, standard)
+    assert quiet < 0.06  # 5 % of sqrt(g h) = 0.054 m/s for h = 0.12 m, rounded up
+
+
+def test_divergence_weight_outside_its_range_names_the_key():
+    """The full weight (1, the textbook mixed source) is allowed; outside (0, 1] is an error."""
+    with pytest.raises(SceneError, match=r"numerics\.divergence_relaxation"):
+        scene("plunging", "numerics.divergence_relaxation=1.5")
