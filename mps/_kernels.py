@@ -294,7 +294,10 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
                 continue
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            w = weight(np.sqrt(dx * dx + dy * dy), re_lap)
+            r2 = dx * dx + dy * dy
+            if r2 >= r2max:
+                continue
+            w = weight(np.sqrt(r2), re_lap)
             if w > 0.0:
                 diag += w
                 if status[j] == UNKNOWN:

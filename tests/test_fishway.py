@@ -201,8 +201,8 @@ def test_still_pool_below_the_crest_never_reaches_it(still_pool):
     assert (still_pool.passes == 0).all()
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity noise at d0 = 0.025 m "
-                   "reaches 0.1-0.26 m/s max within 1.5 s")
+@pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity "
+                   "noise at d0 = 0.025 m reaches 0.1-0.26 m/s max within 1.5 s")
 def test_still_pool_stays_at_rest(still_pool):
     """The seed's still pool must stay still: spurious speeds within 5 % of sqrt(g h), the level
     at mid-pool within one lattice row."""
@@ -238,3 +238,44 @@ def test_divergence_weight_outside_its_range_names_the_key():
     """The full weight (1, the textbook mixed source) is allowed; outside (0, 1] is an error."""
     with pytest.raises(SceneError, match=r"numerics\.divergence_relaxation"):
         scene("plunging", "numerics.divergence_relaxation=1.5")
+
+
+@pytest.fixture(scope="module")
+def short_fishway_run(tmp_path_factory):
+    """The plunging scene at d0 = 0.025 m (~100 particles) for 2 s, frames written, then analysed
+    the way `make plunging` does (the developed period moved to 1 s)."""
+    from mps._fishway import analyse_run
+
+    out = tmp_path_factory.mktemp("fishway") / "run"
+    s = scene("plunging", "geometry.d0=0.025", "run.end_time=2.0", "fishway.developed_from=1.0",
+              "fishway.picture_times=[1.5, 2.0]")
+    sim = Simulation(s, out=out, log=lambda m: None)
+    summary = sim.run()
+    result = analyse_run(out, log=lambda m: None)
+    return out, summary, result
+
+
+def test_short_fishway_run_end_to_end(short_fishway_run):
+    out, summary, result = short_fishway_run
+    assert summary["status"] == "completed" and summary["ppe"]["failures"] == 0
+    assert summary["max_wall_penetrations"] == 0
+    for f in ("fishway.json", "series.csv", "summary.json", "frames.pvd", "pictures/velocity.png",
+              "pictures/surface.png", "pictures/discharge.png", "pictures/mean_velocity.png"):
+        assert (out / f).exists(), f
+    assert result["regime"] in ("plunging", "streaming") and math.isfinite(result["Qt"])
+    assert result["q_crest"] > 0  # water over the crest flows downstream
+    # Over 1 s the two sections pass the same water up to what is stored between them: at this
+    # resolution one particle is 6.25e-4 m^2, so allow 5 particles' worth per second.
+    assert abs(result["q_mid_pool"] - result["q_crest"]) <= 5 * 0.025**2 / 1.0
+
+
+def test_cli_analyse_reports_a_missing_run_in_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    from .conftest import ROOT
+
+    proc = subprocess.run([sys.executable, "-m", "mps", "analyse", str(tmp_path / "nothing")],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2
+    assert "nothing" in proc.stderr and "Traceback" not in proc.stderr
