@@ -56,6 +56,35 @@ class Viscosity:
         )
 
 
+class Turbulence:
+    """Smagorinsky sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001): nu_t = (Cs d0)^2 |S|
+    per fluid particle from the MPS velocity gradient (re of the number density), then
+    div(nu_t grad u) with the Laplacian model (re of the Laplacian)."""
+
+    name = "turbulence"
+    stage = "predict"
+    needs_neighbours = True
+
+    def __init__(self, scene, consts):
+        self.cs = scene.effects.turbulence.smagorinsky
+        self.cs_delta2 = (self.cs * consts.d0) ** 2
+        self.grad_coeff = consts.dim / consts.n0_nd
+        self.coeff = 2 * consts.dim / (consts.n0_lap * consts.lambda_lap)
+        self.re_nd, self.re_lap = consts.re_nd, consts.re_lap
+        self.nu_t = None
+
+    def describe(self) -> str:
+        return f"turbulence: Smagorinsky nu_t = (Cs d0)^2 |S|, Cs = {self.cs:g}"
+
+    def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
+        if self.nu_t is None or len(self.nu_t) != sim.n_fluid:
+            self.nu_t = np.zeros(sim.n_fluid)
+        K.eddy_viscosity(sim.pos, sim.vel, *sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, self.re_nd,
+                         self.grad_coeff, self.cs_delta2, self.nu_t)
+        K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve,
+                                    self.re_lap, self.coeff, self.nu_t, acc)
+
+
 class Periodic:
     """Periodic boundary in x with translation xi = (L, -Delta) (seed eqs. (16)-(17), Fig. 1)."""
 
@@ -89,7 +118,7 @@ class Periodic:
         return int(out_hi.sum() + out_lo.sum())
 
 
-EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "periodic": Periodic}
+EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "turbulence": Turbulence, "periodic": Periodic}
 
 
 def build_effects(scene, consts) -> list:

@@ -198,6 +198,66 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
         acc[i, 1] += coeff * ay
 
 
+@njit(cache=True, parallel=True)
+def eddy_viscosity(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, cs_delta2, out):
+    """Smagorinsky sub-particle-scale viscosity nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai
+    2001), |S| = sqrt(2 S_ab S_ab), S the strain rate from the MPS gradient of the velocity,
+    (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours (walls at rest)."""
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        gxx = 0.0
+        gxy = 0.0
+        gyx = 0.0
+        gyy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                r2 = max(r2, (_R_FLOOR * re) ** 2)
+                f = weight(np.sqrt(r2), re) / r2
+                dux = vel[j, 0] - vel[i, 0]
+                duy = vel[j, 1] - vel[i, 1]
+                gxx += f * dux * dx
+                gxy += f * dux * dy
+                gyx += f * duy * dx
+                gyy += f * duy * dy
+        sxx = grad_coeff * gxx
+        syy = grad_coeff * gyy
+        sxy = 0.5 * grad_coeff * (gxy + gyx)
+        out[i] = cs_delta2 * np.sqrt(2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy))
+
+
+@njit(cache=True, parallel=True)
+def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, nu_t, acc):
+    """<div (nu_t grad u)>_i ~ (2d/(lambda n0)) sum nu_ij (u_j - u_i) w with nu_ij the mean of the
+    two particles' eddy viscosities (a wall neighbour takes the fluid particle's), added to acc."""
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        ax = 0.0
+        ay = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                w = weight(np.sqrt(r2), re)
+                nu_j = nu_t[j] if j < n_fluid else nu_t[i]
+                nu_ij = 0.5 * (nu_t[i] + nu_j)
+                ax += nu_ij * (vel[j, 0] - vel[i, 0]) * w
+                ay += nu_ij * (vel[j, 1] - vel[i, 1]) * w
+        acc[i, 0] += coeff * ax
+        acc[i, 1] += coeff * ay
+
+
 # PPE row status.
 UNKNOWN = 0
 DIRICHLET = 1  # free surface: p = 0 (seed eq. (15))

@@ -89,6 +89,15 @@ class ViscosityEffect:
 
 
 @dataclass(frozen=True)
+class TurbulenceEffect:
+    """Sub-particle-scale turbulence (the seed's named future work): Smagorinsky eddy viscosity
+    nu_t = (Cs d0)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum equation."""
+
+    smagorinsky: float = 0.12
+    """Cs; about 0.1-0.2 in the literature."""
+
+
+@dataclass(frozen=True)
 class PeriodicEffect:
     """Periodic boundary in x whose translation carries a vertical shift: xi = (L, -Delta)
     (seed eqs. (16)-(17)).  A particle leaving at x = x0 + L re-enters at x0, raised by Delta."""
@@ -105,6 +114,7 @@ class Effects:
     gravity: GravityEffect | None = None
     viscosity: ViscosityEffect | None = None
     periodic: PeriodicEffect | None = None
+    turbulence: TurbulenceEffect | None = None
 
     def declared(self) -> list[str]:
         return [f.name for f in dataclasses.fields(self) if getattr(self, f.name) is not None]
@@ -452,6 +462,9 @@ def check_scene(s: Scene) -> None:
         raise SceneError("scene.diagnostics: 'fishway' needs a [fishway] table")
     if s.effects.gravity is not None and not all(map(math.isfinite, s.effects.gravity.acceleration)):
         raise SceneError("effects.gravity.acceleration: must be finite")
+    tu = s.effects.turbulence
+    if tu is not None and not 0.0 < tu.smagorinsky <= 1.0:
+        raise SceneError(f"effects.turbulence.smagorinsky: must be in (0, 1], got {tu.smagorinsky}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")
