@@ -443,36 +443,6 @@ def cg_direction(p, z, beta):
 
 
 @njit(cache=True)
-def restrict_to_aggregates(agg, r, out):
-    """out_I = sum of r_i over the particles i of aggregate I (P^T r); agg = -1: no aggregate."""
-    out[:] = 0.0
-    for i in range(r.shape[0]):
-        if agg[i] >= 0:
-            out[agg[i]] += r[i]
-
-
-@njit(cache=True, parallel=True)
-def two_level_apply(agg, zc, inv_diag, r, z):
-    """z = D^-1 r + P zc: the additive two-level preconditioner's action."""
-    for i in prange(r.shape[0]):
-        v = inv_diag[i] * r[i]
-        if agg[i] >= 0:
-            v += zc[agg[i]]
-        z[i] = v
-
-
-@njit(cache=True, parallel=True)
-def cg_step(x, r, p, ap, alpha):
-    """x += alpha p; r -= alpha Ap; returns r.r."""
-    rr = 0.0
-    for i in prange(x.shape[0]):
-        x[i] += alpha * p[i]
-        r[i] -= alpha * ap[i]
-        rr += r[i] * r[i]
-    return rr
-
-
-@njit(cache=True)
 def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
     """Jacobi-preconditioned conjugate gradients from the initial guess x (warm start), in place.
 
