@@ -23,6 +23,7 @@ surface and the floor layer is slow).
 from __future__ import annotations
 
 import math
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -264,13 +265,10 @@ def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0:
     if field.frames == 0:
         raise ValueError("no snapshots in the developed period")
     prof = np.array(profiles)
-    with np.errstate(invalid="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            eta_mean = np.nanmean(prof, axis=0)
-            eta_std = np.nanstd(prof, axis=0)
+    with warnings.catch_warnings():  # a bin dry in every snapshot has no mean: NaN, said so
+        warnings.simplefilter("ignore", RuntimeWarning)
+        eta_mean = np.nanmean(prof, axis=0)
+        eta_std = np.nanstd(prof, axis=0)
     xb = 0.5 * (bins[1:] + bins[:-1])
 
     U, V = field.mean()
