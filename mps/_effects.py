@@ -57,7 +57,7 @@ class Viscosity:
 
 
 class Turbulence:
-    """Smagorinsky sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001): nu_t = (Cs d0)^2 |S|
+    """Smagorinsky sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001): nu_t = (Cs Delta)^2 |S|
     per fluid particle from the MPS velocity gradient (re of the number density), then
     div(nu_t grad u) with the Laplacian model (re of the Laplacian)."""
 
@@ -67,14 +67,15 @@ class Turbulence:
 
     def __init__(self, scene, consts):
         self.cs = scene.effects.turbulence.smagorinsky
-        self.cs_delta2 = (self.cs * consts.d0) ** 2
+        self.width = scene.effects.turbulence.filter_width
+        self.cs_delta2 = (self.cs * self.width * consts.d0) ** 2
         self.grad_coeff = consts.dim / consts.n0_nd
         self.coeff = 2 * consts.dim / (consts.n0_lap * consts.lambda_lap)
         self.re_nd, self.re_lap = consts.re_nd, consts.re_lap
         self.nu_t = None
 
     def describe(self) -> str:
-        return f"turbulence: Smagorinsky nu_t = (Cs d0)^2 |S|, Cs = {self.cs:g}"
+        return f"turbulence: Smagorinsky nu_t = (Cs Delta)^2 |S|, Cs = {self.cs:g}, Delta = {self.width:g} d0"
 
     def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
         if self.nu_t is None or len(self.nu_t) != sim.n_fluid:

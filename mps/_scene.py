@@ -91,10 +91,13 @@ class ViscosityEffect:
 @dataclass(frozen=True)
 class TurbulenceEffect:
     """Sub-particle-scale turbulence (the seed's named future work): Smagorinsky eddy viscosity
-    nu_t = (Cs d0)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum equation."""
+    nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum equation."""
 
     smagorinsky: float = 0.12
     """Cs; about 0.1-0.2 in the literature."""
+    filter_width: float = 1.0
+    """The filter width Delta in units of d0 (1: the particle size, Gotoh et al.; the kernel's
+    support re is the other common choice)."""
 
 
 @dataclass(frozen=True)
@@ -465,6 +468,8 @@ def check_scene(s: Scene) -> None:
     tu = s.effects.turbulence
     if tu is not None and not 0.0 < tu.smagorinsky <= 1.0:
         raise SceneError(f"effects.turbulence.smagorinsky: must be in (0, 1], got {tu.smagorinsky}")
+    if tu is not None and not tu.filter_width > 0:
+        raise SceneError(f"effects.turbulence.filter_width: must be > 0 (units of d0), got {tu.filter_width}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")
