@@ -87,3 +87,12 @@ def test_scene_without_turbulence_computes_no_eddy_viscosity(monkeypatch, small_
     sim = Simulation(small_dam_break)
     sim.step(sim.nominal_dt())
     assert "effect.turbulence" not in sim.timers
+
+
+@pytest.mark.parametrize("override, key", [("effects.turbulence={smagorinsky = 0.0}", "smagorinsky"),
+                                           ("effects.turbulence={filter_width = -1.0}", "filter_width")])
+def test_bad_turbulence_values_name_the_key(override, key):
+    from mps import SceneError
+
+    with pytest.raises(SceneError, match=f"effects.turbulence.{key}"):
+        scene("still_tank", override)
