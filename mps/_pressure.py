@@ -158,7 +158,8 @@ class TwoLevelCG(ReusedSetup):
 
     P aggregates the unknowns by position into square cells of ``cells`` x ``cells`` particle
     spacings (piecewise constant); A_c = P^T A P (symmetric positive definite) is factorised
-    (SuperLU) and reused over steps while the particles keep their aggregates (``ReusedSetup``).
+    (SuperLU) and reused over steps while the particles keep their aggregates (``ReusedSetup``);
+    the iteration, coarse triangular solves included, is one numba call (``K.pcg_two_level``).
     The coarse correction removes the smooth error that Jacobi-CG needs O(sqrt N) iterations for.
     Without positions it falls back to Jacobi-CG.
     """
@@ -172,16 +173,15 @@ class TwoLevelCG(ReusedSetup):
         _, inverse = np.unique(key[unknown], return_inverse=True)
         agg[unknown] = inverse
         self.agg, self.n_agg = agg, int(inverse.max()) + 1 if len(inverse) else 0
-        self.lu = None
         if self.n_agg:
             rows = np.nonzero(unknown)[0]
             pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], self.n_agg))
-            self.lu = spla.splu((pmat.T @ a @ pmat).tocsc())
-            lo, up = self.lu.L.tocsc(), self.lu.U.tocsc()
+            lu = spla.splu((pmat.T @ a @ pmat).tocsc())
+            lo, up = lu.L.tocsc(), lu.U.tocsc()
             lo.sort_indices()
             up.sort_indices()
             self.factors = (lo.indptr, lo.indices, lo.data, up.indptr, up.indices, up.data,
-                            self.lu.perm_r.astype(np.int64), self.lu.perm_c.astype(np.int64))
+                            lu.perm_r.astype(np.int64), lu.perm_c.astype(np.int64))
         else:
             empty_i, empty_f = np.zeros(1, np.int32), np.zeros(0)
             self.factors = (empty_i, empty_i[:0], empty_f, empty_i, empty_i[:0], empty_f,
