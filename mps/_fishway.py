@@ -112,11 +112,6 @@ class Snapshot:
     """Number density of each fluid particle (for telling spray from water)."""
 
 
-def snapshot_of(sim: "Simulation") -> Snapshot:
-    nf = sim.n_fluid
-    return Snapshot(sim.t, sim.pos[:nf].copy(), sim.vel[:nf].copy(), sim.n[:nf].copy())
-
-
 def read_frames(run_dir: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
     """Fluid snapshots from a run's frames.pvd (frames at t >= t_min, in time order)."""
     import meshio
@@ -387,7 +382,7 @@ def analyse_run(run_dir: str | Path, log=print) -> dict:
         pics.velocity_panels(panels, fw, pdir / "velocity.png", title)
     pics.surface_profile(out, fw, pdir / "surface.png", title)
     pics.discharge(rows, out, pdir / "discharge.png", title)
-    pics.mean_field(out | {"_field": field}, fw, pdir / "mean_velocity.png", title)
+    pics.mean_field(field, out, fw, pdir / "mean_velocity.png", title)
     log(
         f"{scene.name}: q = {out['q_crest']:.4g} m^2/s (mid-pool {out['q_mid_pool']:.4g}), Qt = {out['Qt']:.3f} "
         f"({out['Qt_says']} by Qt), regime from the field: {out['regime']} (R = {out['R']:.2f}); "

@@ -109,10 +109,10 @@ def discharge(rows: list[dict], result: dict, path: Path, title: str) -> None:
     plt.close(fig)
 
 
-def mean_field(result: dict, fw, path: Path, title: str) -> None:
-    """The time-mean velocity field with its vorticity (the eddies the regime checks name)."""
+def mean_field(field, result: dict, fw, path: Path, title: str) -> None:
+    """The time-mean velocity field (a ``TimeMeanField``) with its vorticity (the eddies the
+    regime checks name)."""
     plt = _pyplot()
-    field = result["_field"]
     U, V = field.mean()
     om = field.vorticity()
     xc, yc = field.centres
