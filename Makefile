@@ -4,7 +4,11 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test plunging streaming fishway dam_break bench lint clean
+.PHONY: test openfoam plunging streaming fishway vof_convergence dam_break bench lint clean
+
+# interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
+VOF_DX ?= 0.01
+VOF_NP ?= 1
 
 $(STAMP): requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -12,17 +16,29 @@ $(STAMP): requirements.txt
 	$(PY) -m pip install --quiet -r requirements.txt
 	touch $(STAMP)
 
-# The test suite (fast versions of the physics checks; CI runs this through .ci/run).
-test: $(STAMP)
-	$(PY) -m pytest -q
+# OpenFOAM v1912 from Debian's openfoam package, installed when interFoam is missing (as root).
+openfoam:
+	@command -v interFoam >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "interFoam not found: installing OpenFOAM v1912 (Debian package openfoam) ..."; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq openfoam >/dev/null || exit 1; \
+	  else \
+	    echo "interFoam not found: install OpenFOAM v1912 (Debian/Ubuntu: sudo apt-get install openfoam), then run make again" >&2; \
+	    exit 1; \
+	  fi; }
+
+# The test suite (fast versions of the physics checks; CI runs this through .ci/run).  The
+# OpenFOAM tests run too: a missing interFoam fails them instead of skipping them.
+test: $(STAMP) openfoam
+	FISHWAY_REQUIRE_OPENFOAM=1 $(PY) -m pytest -q
 
 # Main job: the plunging pool-and-weir fishway (seed Fig. 4), 24 s of MPS, its analysis
 # (results/plunging/fishway.json, pictures/) and the validation tests on regime and surface.
 # An interrupted run is resumed from its checkpoint by running the target again.
-plunging: $(STAMP)
+plunging: $(STAMP) openfoam
 	@$(MAKE) --no-print-directory fishway CASE=plunging
 
-streaming: $(STAMP)
+streaming: $(STAMP) openfoam
 	@$(MAKE) --no-print-directory fishway CASE=streaming
 
 fishway:
@@ -35,10 +51,31 @@ fishway:
 	rm -rf results/$(CASE).prev; if [ -d results/$(CASE) ]; then mv results/$(CASE) results/$(CASE).prev; fi
 	mv results/$(CASE).new results/$(CASE)
 	@[ -f results/$(CASE)/fishway.json ] || $(PY) -m mps analyse results/$(CASE)
-	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k $(CASE); \
+	@if [ -f results/$(CASE)_vof.new/case.json ]; then \
+	  echo "resuming the interrupted interFoam run in results/$(CASE)_vof.new"; \
+	else \
+	  rm -rf results/$(CASE)_vof.new; \
+	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --out results/$(CASE)_vof.new; \
+	fi
+	$(PY) -m openfoam_cases run results/$(CASE)_vof.new --np $(VOF_NP)
+	rm -rf results/$(CASE)_vof.prev; if [ -d results/$(CASE)_vof ]; then mv results/$(CASE)_vof results/$(CASE)_vof.prev; fi
+	mv results/$(CASE)_vof.new results/$(CASE)_vof
+	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "$(CASE) and not converges"; \
 	status=$$?; \
-	echo "results: results/$(CASE)/ (fishway.json, series.csv, summary.json, pictures/*.png, frames.pvd for ParaView)"; \
+	echo "results: results/$(CASE)/ (MPS: fishway.json, series.csv, summary.json, pictures/*.png, frames.pvd for ParaView)"; \
+	echo "         results/$(CASE)_vof/ (interFoam dx = $(VOF_DX) m: summary.json, series.csv, pictures/*.png, case.foam for ParaView)"; \
 	exit $$status
+
+# The interFoam mesh check: CASE again at half of VOF_DX (results/CASE_vof_fine), then the test that
+# the developed discharge of the two meshes agrees.  Run after make CASE.
+vof_convergence: $(STAMP) openfoam
+	@if [ ! -f results/$(CASE)_vof_fine.new/case.json ]; then \
+	  rm -rf results/$(CASE)_vof_fine.new; \
+	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $$($(PY) -c "print($(VOF_DX) / 2)") --out results/$(CASE)_vof_fine.new; \
+	fi
+	$(PY) -m openfoam_cases run results/$(CASE)_vof_fine.new --np $(VOF_NP)
+	rm -rf results/$(CASE)_vof_fine; mv results/$(CASE)_vof_fine.new results/$(CASE)_vof_fine
+	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "converges and $(CASE)"
 
 dam_break: $(STAMP)
 	$(PY) -m mps run scenes/dam_break.toml --out results/dam_break.new
@@ -48,13 +85,14 @@ dam_break: $(STAMP)
 	@echo "results: results/dam_break/ (series.csv, summary.json, frames.pvd for ParaView)"
 
 # Benchmarks: dam break at several resolutions -> bench/results.json; the full 24 s fishway runs
-# -> bench/fishway.json.
-bench: $(STAMP)
+# -> bench/fishway.json; the interFoam plunging reference at two mesh sizes -> bench/results.json.
+bench: $(STAMP) openfoam
 	$(PY) bench/bench_dam_break.py --out bench/results.json
 	$(PY) bench/bench_fishway.py --out bench/fishway.json
+	$(PY) bench/bench_vof.py --scene plunging --dx 0.01 0.005 --out bench/results.json
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check mps tests bench
+	$(VENV)/bin/ruff check mps openfoam_cases tests bench
 
 clean:
 	rm -rf results .pytest_cache

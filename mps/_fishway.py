@@ -218,6 +218,85 @@ def surface_profile(snap: Snapshot, fw, d0: float, n0: float, bins: np.ndarray) 
     return eta
 
 
+def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray, eta_mean: np.ndarray) -> dict:
+    """What the time-mean field and surface say, for any solver: the regime by R (module docstring),
+    the nappe impact, the eddies' circulation, the quiet lower pool and the surface peak and trough.
+
+    ``field`` holds the developed-period snapshots, ``u_crest_mean`` is the time-mean crest velocity
+    (m/s), ``eta_mean`` the time-mean surface at the bin centres ``xb``.
+    """
+    L, tw, P = fw.pool_length, fw.weir_thickness, fw.weir_height
+    U, V = field.mean()
+    speed = np.hypot(U, V)
+    xc, yc = field.centres
+    X, Y = np.meshgrid(xc, yc, indexing="ij")
+    pool = (X < L - tw) & (X > 0)
+    floor_layer = pool & (Y > 0) & (Y < 0.25 * P) & np.isfinite(speed)
+    floor_speed = float(np.percentile(speed[floor_layer], 90)) if floor_layer.any() else 0.0
+    ratio = floor_speed / u_crest_mean if u_crest_mean > 0 else math.inf
+    regime = "plunging" if ratio >= REGIME_THRESHOLD else "streaming"
+
+    # Nappe impact: where the time-mean flow is most strongly downward just above the floor.
+    band = pool & (Y > 0.1 * P) & (Y < 0.4 * P) & np.isfinite(V)
+    down = np.where(band, -V, -np.inf)
+    k = np.unravel_index(int(np.argmax(down)), down.shape)
+    x_impact = float(xc[k[0]])
+    impact_speed = float(down[k])
+    # Eddies: circulation of the time-mean field upstream and downstream of the impact, below the crest.
+    gamma_up = field.circulation((0.0, x_impact), (0.0, P))
+    gamma_main = field.circulation((x_impact, L - tw), (0.0, P))
+    # Quiet lower pool: mean time-mean speed below quiet_below, relative to the crest velocity.
+    quiet = None
+    if fw.quiet_below > 0:
+        low = pool & (Y > 0) & (Y < fw.quiet_below) & np.isfinite(speed)
+        quiet = float(speed[low].mean() / u_crest_mean) if low.any() and u_crest_mean > 0 else None
+    # Voids: the time-mean share of the pool below the crest that holds no water (the air pocket a
+    # 2D VOF nappe seals; a single-phase particle model has none, its nappe is ventilated).
+    below = pool & (Y > 0) & (Y < P)
+    void = float(1.0 - (field.wet_frames[below] / max(field.frames, 1)).mean()) if below.any() else 0.0
+    pool_bins = xb < L - tw
+    with np.errstate(invalid="ignore"):
+        peak = int(np.nanargmax(np.where(pool_bins, eta_mean, np.nan)))
+        trough = int(np.nanargmin(np.where(pool_bins, eta_mean, np.nan)))
+    return {
+        "regime": regime,
+        "regime_criterion": (
+            f"R = P90 time-mean speed in y < P/4 / time-mean crest velocity; plunging if R >= {REGIME_THRESHOLD}"
+        ),
+        "floor_speed_p90": floor_speed,
+        "R": ratio,
+        "x_impact": x_impact,
+        "impact_downward_speed": impact_speed,
+        "circulation_upstream": gamma_up,
+        "circulation_main": gamma_main,
+        "quiet_speed_ratio": quiet,
+        "void_fraction_below_crest": void,
+        "surface_peak_x": float(xb[peak]),
+        "surface_trough_x": float(xb[trough]),
+    }
+
+
+def discharge_summary(q_crest: float, q_mid: float, windows: list[float]) -> dict:
+    """Developed-period discharge (m^2/s): crest and mid-pool means, spread of the 1 s means."""
+    return {
+        "q_crest": q_crest,
+        "q_mid_pool": q_mid,
+        "q_spread_1s": float(np.std(windows)) if windows else None,
+        "q_windows_1s": [float(w) for w in windows],
+    }
+
+
+def regime_index(q: float, fw, g: float) -> dict:
+    """Qt = q / (S Lp^1.5 sqrt(g)) (seed eq. (18)) and the regime it indicates."""
+    qt = q / (fw.slope * fw.pool_length**1.5 * math.sqrt(g))
+    return {"Qt": qt, "Qt_plunging_limit": QT_PLUNGING_LIMIT,
+            "Qt_says": "plunging" if qt < QT_PLUNGING_LIMIT else "streaming"}
+
+
+def surface_summary(xb: np.ndarray, eta_mean: np.ndarray, eta_std: np.ndarray) -> dict:
+    return {"surface_x": xb.tolist(), "surface_mean": eta_mean.tolist(), "surface_std": eta_std.tolist()}
+
+
 def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0: float) -> dict:
     """The developed-period measurements of a fishway run (means over t >= developed_from).
 
@@ -227,7 +306,7 @@ def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0:
     d0 = scene.geometry.d0
     g = abs(scene.effects.gravity.acceleration[1]) if scene.effects.gravity else 9.81
     t_dev = fw.developed_from
-    L, tw, P = fw.pool_length, fw.weir_thickness, fw.weir_height
+    L = fw.pool_length
     t = np.array([r["t"] for r in rows], float)
     dev = t >= t_dev - 1e-9
     if dev.sum() < 3:
@@ -247,7 +326,6 @@ def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0:
             windows.append((crest[ib] - crest[ia]) * d0 * d0 / (t[ib] - t[ia]))
     q_vel = np.array([r["q_crest_velocity"] for r in rows], float)[dev]
     u_crest = np.array([r["u_crest"] for r in rows], float)[dev]
-    qt_scale = fw.slope * L**1.5 * math.sqrt(g)
 
     field = TimeMeanField(fw, d0)
     bins = np.arange(0.0, L + 1e-9, 2 * d0)
@@ -266,63 +344,16 @@ def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0:
         eta_std = np.nanstd(prof, axis=0)
     xb = 0.5 * (bins[1:] + bins[:-1])
 
-    U, V = field.mean()
-    speed = np.hypot(U, V)
-    xc, yc = field.centres
-    X, Y = np.meshgrid(xc, yc, indexing="ij")
-    pool = (X < L - tw) & (X > 0)
-    floor_layer = pool & (Y > 0) & (Y < 0.25 * P) & np.isfinite(speed)
-    u_crest_mean = float(u_crest.mean())
-    floor_speed = float(np.percentile(speed[floor_layer], 90)) if floor_layer.any() else 0.0
-    ratio = floor_speed / u_crest_mean if u_crest_mean > 0 else math.inf
-    regime = "plunging" if ratio >= REGIME_THRESHOLD else "streaming"
-
-    # Nappe impact: where the time-mean flow is most strongly downward just above the floor.
-    band = pool & (Y > 0.1 * P) & (Y < 0.4 * P) & np.isfinite(V)
-    down = np.where(band, -V, -np.inf)
-    k = np.unravel_index(int(np.argmax(down)), down.shape)
-    x_impact = float(xc[k[0]])
-    impact_speed = float(down[k])
-    # Eddies: circulation of the time-mean field upstream and downstream of the impact, below the crest.
-    gamma_up = field.circulation((0.0, x_impact), (0.0, P))
-    gamma_main = field.circulation((x_impact, L - tw), (0.0, P))
-    # Quiet lower pool: mean time-mean speed below quiet_below, relative to the crest velocity.
-    quiet = None
-    if fw.quiet_below > 0:
-        low = pool & (Y > 0) & (Y < fw.quiet_below) & np.isfinite(speed)
-        quiet = float(speed[low].mean() / u_crest_mean) if low.any() and u_crest_mean > 0 else None
-    pool_bins = xb < L - tw
-    with np.errstate(invalid="ignore"):
-        peak = int(np.nanargmax(np.where(pool_bins, eta_mean, np.nan)))
-        trough = int(np.nanargmin(np.where(pool_bins, eta_mean, np.nan)))
+    measures = flow_measures(fw, field, float(u_crest.mean()), xb, eta_mean)
     return {
         "developed_period_s": [float(ta), float(tb)],
         "snapshots": field.frames,
-        "q_crest": q_crest,
-        "q_mid_pool": q_mid,
-        "q_spread_1s": float(np.std(windows)) if windows else None,
-        "q_windows_1s": windows,
+        **discharge_summary(q_crest, q_mid, windows),
         "q_crest_velocity": float(q_vel.mean()),
-        "u_crest": u_crest_mean,
-        "Qt": q_crest / qt_scale,
-        "Qt_plunging_limit": QT_PLUNGING_LIMIT,
-        "Qt_says": "plunging" if q_crest / qt_scale < QT_PLUNGING_LIMIT else "streaming",
-        "regime": regime,
-        "regime_criterion": (
-            f"R = P90 time-mean speed in y < P/4 / time-mean crest velocity; plunging if R >= {REGIME_THRESHOLD}"
-        ),
-        "floor_speed_p90": floor_speed,
-        "R": ratio,
-        "x_impact": x_impact,
-        "impact_downward_speed": impact_speed,
-        "circulation_upstream": gamma_up,
-        "circulation_main": gamma_main,
-        "quiet_speed_ratio": quiet,
-        "surface_peak_x": float(xb[peak]),
-        "surface_trough_x": float(xb[trough]),
-        "surface_x": xb.tolist(),
-        "surface_mean": eta_mean.tolist(),
-        "surface_std": eta_std.tolist(),
+        "u_crest": float(u_crest.mean()),
+        **regime_index(q_crest, fw, g),
+        **measures,
+        **surface_summary(xb, eta_mean, eta_std),
         "_field": field,
     }
 
@@ -377,12 +408,7 @@ def analyse_run(run_dir: str | Path, log=print) -> dict:
     out = {"scene": scene.name, **result}
     write_json(run_dir / "fishway.json", out)
     pdir = run_dir / "pictures"
-    title = scene.name
-    if panels:
-        pics.velocity_panels(panels, fw, pdir / "velocity.png", title)
-    pics.surface_profile(out, fw, pdir / "surface.png", title)
-    pics.discharge(rows, out, pdir / "discharge.png", title)
-    pics.mean_field(field, out, fw, pdir / "mean_velocity.png", title)
+    pics.fishway_pictures(pdir, fw, scene.name, out, rows, field, panels)
     log(
         f"{scene.name}: q = {out['q_crest']:.4g} m^2/s (mid-pool {out['q_mid_pool']:.4g}), Qt = {out['Qt']:.3f} "
         f"({out['Qt_says']} by Qt), regime from the field: {out['regime']} (R = {out['R']:.2f}); "

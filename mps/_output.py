@@ -35,6 +35,21 @@ def write_json(path: Path, obj) -> None:
     atomic_write(path, json.dumps(obj, indent=2, sort_keys=False, default=_jsonable) + "\n")
 
 
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """Rows (dicts) as CSV, columns in first-seen order, floats at full precision; atomic."""
+    if not rows:
+        return
+    cols = list(rows[0].keys())
+    for r in rows[1:]:
+        cols += [c for c in r if c not in cols]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    atomic_write(path, buf.getvalue())
+
+
 def _jsonable(o):
     if isinstance(o, (np.integer,)):
         return int(o)
@@ -62,17 +77,7 @@ class RunDirectory:
         atomic_write(self.path / self.SCENE, toml_text)
 
     def write_series(self, rows: list[dict]) -> None:
-        if not rows:
-            return
-        cols = list(rows[0].keys())
-        for r in rows[1:]:
-            cols += [c for c in r if c not in cols]
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
-        atomic_write(self.path / self.SERIES, buf.getvalue())
+        write_csv(self.path / self.SERIES, rows)
 
     def write_frame(self, index: int, t: float, points: np.ndarray, point_data: dict, frames: list) -> None:
         """Write frames/frame_NNNNN.vtu and rewrite the .pvd index (frames: list of (t, relpath))."""

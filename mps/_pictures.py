@@ -95,9 +95,10 @@ def discharge(rows: list[dict], result: dict, path: Path, title: str) -> None:
     plt = _pyplot()
     t = np.array([r["t"] for r in rows])
     fig, ax = plt.subplots(figsize=(6.5, 3.2))
-    ax.plot(t[1:], [r["q_crest"] for r in rows[1:]], lw=0.6, label="q, crest (particles crossing, per output)")
+    ax.plot(t[1:], [r["q_crest"] for r in rows[1:]], lw=0.6, label="q, crest section (water crossing, per output)")
     ax.plot(t[1:], [r["q_mid"] for r in rows[1:]], lw=0.6, alpha=0.7, label="q, mid-pool section")
-    ax.plot(t, [r["q_crest_velocity"] for r in rows], lw=0.6, alpha=0.7, label="q, crest velocity x depth")
+    if "q_crest_velocity" in rows[0]:  # MPS: the seed's section-mean velocity x depth estimate
+        ax.plot(t, [r["q_crest_velocity"] for r in rows], lw=0.6, alpha=0.7, label="q, crest velocity x depth")
     a, b = result["developed_period_s"]
     ax.hlines(result["q_crest"], a, b, colors="k", label=f"developed mean {result['q_crest']:.4f} m^2/s")
     ax.set_xlabel("t (s)")
@@ -130,3 +131,13 @@ def mean_field(field, result: dict, fw, path: Path, title: str) -> None:
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def fishway_pictures(pdir: Path, fw, title: str, result: dict, rows: list[dict], field, panels) -> None:
+    """A fishway run's pictures (either solver): velocity vectors at the seed's times (if any were
+    written), the surface profile, q(t) and the time-mean field, into ``pdir``."""
+    if panels:
+        velocity_panels(panels, fw, pdir / "velocity.png", title)
+    surface_profile(result, fw, pdir / "surface.png", title)
+    discharge(rows, result, pdir / "discharge.png", title)
+    mean_field(field, result, fw, pdir / "mean_velocity.png", title)

@@ -115,3 +115,58 @@ def test_streaming_regime():
     # Seed Fig. 5: below y = 0.4 m the water is nearly still: mean time-mean speed there under a
     # tenth of the crest velocity.
     assert fw["quiet_speed_ratio"] < 0.1
+
+
+# ---------------------------------------------------------------------------------------------
+# The interFoam reference (issue 4): results/<scene>_vof from make plunging / make streaming.
+
+
+def _vof(name: str) -> dict:
+    run = RESULTS / name
+    if not (run / "summary.json").exists():
+        case = name.split("_")[0]
+        how = f"make vof_convergence CASE={case}" if name.endswith("_fine") else f"make {case}"
+        pytest.fail(f"{run}/summary.json missing: run `{how}` first")
+    return json.loads((run / "summary.json").read_text())
+
+
+@pytest.fixture(scope="module", params=["plunging", "streaming"])
+def vof_run(request):
+    return request.param, _vof(f"{request.param}_vof")
+
+
+def test_vof_24_s_ran_soundly(vof_run):
+    name, s = vof_run
+    assert s["status"] == "completed" and s["t"] == pytest.approx(24.0)
+    # Water volume: MULES conserves it to the solver tolerance; what leaves is spray through the
+    # open top (measured -0.13 % in 24 s of plunging at dx = 0.01 m).  0.5 % bounds it.
+    assert abs(s["water_area_change"]) < 0.005
+    # The crest and mid-pool fluxes differ only by the change of storage between them: 5 %.
+    assert s["q_mid_pool"] == pytest.approx(s["q_crest"], rel=0.05)
+    print(f"{name} (interFoam dx = {s['dx']} m): q = {s['q_crest']:.4g} m^2/s, Qt = {s['Qt']:.3f}, R = {s['R']:.2f} "
+          f"({s['regime']}), water {100 * s['water_area_change']:+.2f} %, {s['wall_time_s']:.0f} s")
+
+
+def test_vof_plunging_regime():
+    s = _vof("plunging_vof")
+    assert s["Qt"] < 0.25  # Rajaratnam & Katopodis: plunging below 0.25 (seed: 0.24)
+    assert s["regime"] == "plunging"  # the same field criterion as MPS (R >= 0.5)
+    assert 0.1 <= s["x_impact"] <= 0.3  # seed Fig. 4: the nappe hits the floor near x = 0.2 m
+    assert s["circulation_upstream"] < 0 < s["circulation_main"]
+
+
+def test_vof_streaming_regime():
+    s = _vof("streaming_vof")
+    assert s["Qt"] > 0.25  # seed: 1.48
+    assert s["regime"] == "streaming"
+    assert s["quiet_speed_ratio"] < 0.1  # seed Fig. 5: y < 0.4 m nearly still
+
+
+@pytest.mark.parametrize("name", ["plunging", "streaming"])
+def test_vof_discharge_converges_with_mesh(name):
+    """make vof_convergence CASE=NAME runs the scene again at half the cell size: the developed
+    discharge of the two meshes must agree within 10 % (about twice the 1 s spread of q)."""
+    coarse, fine = _vof(f"{name}_vof"), _vof(f"{name}_vof_fine")
+    assert fine["dx"] == pytest.approx(coarse["dx"] / 2)
+    print(f"{name}: q = {coarse['q_crest']:.4g} (dx {coarse['dx']}) vs {fine['q_crest']:.4g} m^2/s (dx {fine['dx']})")
+    assert fine["q_crest"] == pytest.approx(coarse["q_crest"], rel=0.10)

@@ -1,0 +1,53 @@
+"""python -m openfoam_cases build SCENE --dx 0.01 --out DIR   |   run DIR [--np N]   |   summary DIR"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ._build import build_case
+from ._foam import FoamError
+from ._mesh import CaseError
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m openfoam_cases", description=__doc__)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    b = sub.add_parser("build", help="write an interFoam case of a fishway scene (mesh included)")
+    b.add_argument("scene", help="scene file with a [fishway] table, e.g. scenes/plunging.toml")
+    b.add_argument("--dx", type=float, required=True, help="cell size (m); every length of the pool must be a multiple")
+    b.add_argument("--out", required=True, help="new case folder (outside the source tree, e.g. results/...)")
+    b.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a scene value")
+    b.add_argument("--end-time", type=float, default=None, help="simulated time (s) instead of run.end_time")
+    r = sub.add_parser("run", help="run (or resume) a case and write summary.json")
+    r.add_argument("case")
+    r.add_argument("--np", type=int, default=1, help="MPI ranks (decomposePar, method simple)")
+    r.add_argument("--no-progress", action="store_true")
+    s = sub.add_parser("summary", help="(re)write summary.json and series.csv of a finished case")
+    s.add_argument("case")
+    a = ap.parse_args(argv)
+    try:
+        if a.cmd == "build":
+            out = build_case(a.scene, a.dx, a.out, a.set, a.end_time)
+            print(f"case written to {out} (checkMesh passed); run it with: python -m openfoam_cases run {out}")
+        elif a.cmd == "run":
+            from ._run import run_case
+
+            run_case(a.case, np=a.np, progress=not a.no_progress)
+            print(f"results: {a.case}/summary.json, series.csv, pictures/, postProcessing/, time folders "
+                  "(open case.foam in ParaView)")
+        else:
+            from ._results import summarise
+
+            summarise(a.case)
+    except (CaseError, FoamError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: run the same command again to resume from the latest time", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,216 @@
+"""Writing an interFoam case of a fishway scene: the same pool, weir, drop and initial water as MPS.
+
+Only what depends on the scene is generated (the mesh, g_perp and URef from the split of gravity,
+the fluid, the end time and output interval, the mid-pool section and the initial fill); the rest
+is copied from the plain case files in ``openfoam_cases/template``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from foamlib import FoamFieldFile, FoamFile
+
+from mps._scene import Scene, SceneError, dump_toml, load_scene, scene_file_tree
+
+from ._foam import foam_run, require_openfoam
+from ._mesh import CaseError, PoolMesh, initial_alpha, split_gravity
+
+TEMPLATE = Path(__file__).parent / "template"
+CASE_INFO = "case.json"
+"""What the generator decided (dx, cells, gravity split, sections); read back by run and summary."""
+
+
+def load_fishway_scene(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> Scene:
+    """The scene, which must have a ``[fishway]`` table (the case is generated from it)."""
+    try:
+        scene = load_scene(path, list(overrides))
+    except SceneError as e:
+        raise CaseError(str(e)) from None
+    if scene.fishway is None:
+        raise CaseError(f"{path}: not a fishway scene (no [fishway] table); interFoam cases are built from one")
+    return scene
+
+
+def build_case(scene_path: str | Path, dx: float, out: str | Path, overrides=(), end_time: float | None = None) -> Path:
+    """Write a complete interFoam case (mesh included, checkMesh passed) into ``out``.
+
+    ``out`` must not exist yet: nothing a user ran is overwritten.  ``end_time`` overrides the
+    scene's ``run.end_time`` (s) for short runs.
+    """
+    scene = load_fishway_scene(scene_path, overrides)
+    fw = scene.fishway
+    mesh = PoolMesh.of(fw, dx)
+    if end_time is not None and not (end_time > 0 and math.isfinite(end_time)):
+        raise CaseError(f"--end-time: must be a positive number of seconds, got {end_time!r}")
+    out = Path(out)
+    if out.exists():
+        raise CaseError(f"--out: {out} exists; choose a new folder (a finished case is never overwritten)")
+    require_openfoam()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        case = tmp / "case"
+        shutil.copytree(TEMPLATE, case)
+        _write_case(case, scene, mesh, end_time)
+        os.replace(case, out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out
+
+
+def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None) -> None:
+    fw = scene.fishway
+    dx = mesh.dx
+    g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
+    g_perp, g_par = split_gravity(g, mesh.separation)
+
+    bm = FoamFile(case / "system" / "blockMeshDict")
+    for k, v in mesh.block_mesh_dict().items():
+        bm[k] = v
+    FoamFile(case / "constant" / "g")["value"] = [float(g_perp[0]), float(g_perp[1]), 0.0]
+    tp = FoamFile(case / "constant" / "transportProperties")
+    tp["water", "nu"] = float(scene.fluid.kinematic_viscosity)
+    tp["water", "rho"] = float(scene.fluid.density)
+
+    if scene.effects.turbulence is not None:
+        _write_smagorinsky(case, scene.effects.turbulence, scene.geometry.d0, dx)
+
+    opts = FoamFile(case / "system" / "fvOptions")
+    coeffs = opts["slopeGravity", "acousticDampingSourceCoeffs"]
+    c = float(coeffs["w"]) * float(coeffs["frequency"])
+    FoamFieldFile(case / "0" / "URef").internal_field = [float(g_par[0] / c), float(g_par[1] / c), 0.0]
+
+    t_end = float(end_time if end_time is not None else scene.run.end_time)
+    cd = FoamFile(case / "system" / "controlDict")
+    cd["endTime"] = t_end
+    cd["writeInterval"] = float(scene.run.output_interval)
+    cd["functions", "freeSurface", "writeInterval"] = float(scene.run.output_interval)
+
+    # Mid-pool section: the cell-face line nearest to the MPS mid-pool x, oriented +x.
+    x_mid = round(fw.mid_pool_x / dx) * dx
+    eps = 0.25 * dx
+    ts = FoamFile(case / "system" / "topoSetDict")
+    ts["actions"] = [
+        {"name": "midPoolFaces", "type": "faceSet", "action": "new", "source": "boxToFace",
+         "boxes": [[x_mid - eps, -1.0, -1.0], [x_mid + eps, fw.top + 1.0, 1.0]]},
+        {"name": "midPool", "type": "faceZoneSet", "action": "new", "source": "setAndNormalToFaceZone",
+         "faceSet": "midPoolFaces", "normal": [1.0, 0.0, 0.0]},
+    ]
+
+    (case / "case.foam").write_text("")  # for ParaView's OpenFOAM reader
+    (case / "scene.toml").write_text(dump_toml(scene_file_tree(scene)))
+
+    foam_run(["blockMesh"], case, "blockMesh")
+    foam_run(["checkMesh"], case, "checkMesh")
+    check = (case / "log.checkMesh").read_text(errors="replace")
+    if "Mesh OK." not in check:
+        raise CaseError(f"{case}: checkMesh did not pass; see {case / 'log.checkMesh'}")
+    foam_run(["topoSet"], case, "topoSet")
+    foam_run(["postProcess", "-func", "writeCellCentres", "-time", "0"], case, "writeCellCentres")
+    centres = cell_centres(case)
+    for extra in ("Cx", "Cy", "Cz", "V"):
+        (case / "0" / extra).unlink(missing_ok=True)
+    (case / "constant" / "C").write_bytes((case / "0" / "C").read_bytes())
+    (case / "0" / "C").unlink()
+    alpha = initial_alpha(centres, fw.fill_depth, dx)
+    FoamFieldFile(case / "0" / "alpha.water").internal_field = alpha
+
+    info = {
+        "scene": scene.name,
+        "solver": "interFoam",
+        "dx": dx,
+        "dz": dx,
+        "cells": int(len(centres)),
+        "cells_expected": mesh.n_cells,
+        "end_time": t_end,
+        "output_interval": float(scene.run.output_interval),
+        "developed_from": float(fw.developed_from),
+        "separation": list(mesh.separation),
+        "g_perp": [float(g_perp[0]), float(g_perp[1])],
+        "g_par": [float(g_par[0]), float(g_par[1])],
+        "x_mid_pool": x_mid,
+        "water_area_initial": float(alpha.sum() * dx * dx),
+        "wall_time_s": 0.0,
+    }
+    if info["cells"] != mesh.n_cells:
+        raise CaseError(f"{case}: blockMesh made {info['cells']} cells, the block structure has {mesh.n_cells}")
+    (case / CASE_INFO).write_text(json.dumps(info, indent=2))
+
+
+SMAGORINSKY_CE = 1.048
+"""OpenFOAM's default Ce of the Smagorinsky model (kept; Ck is set from the scene's Cs)."""
+
+
+def smagorinsky_ck(cs: float, ce: float = SMAGORINSKY_CE) -> float:
+    """Ck of OpenFOAM's Smagorinsky model that gives nu_t = (Cs Delta)^2 |S|, |S| = sqrt(2 D:D).
+
+    OpenFOAM: k = 2 Ck Delta^2 D:D / Ce and nu_t = Ck Delta sqrt(k) = Ck sqrt(Ck/Ce) Delta^2 |S|, so
+    Cs^2 = Ck^1.5 / Ce^0.5 and Ck = Cs^(4/3) Ce^(1/3) (the defaults Ck 0.094, Ce 1.048 are Cs 0.168).
+    """
+    return cs ** (4.0 / 3.0) * ce ** (1.0 / 3.0)
+
+
+def _write_smagorinsky(case: Path, turb, d0: float, dx: float) -> None:
+    """The scene's turbulence effect as interFoam's LES Smagorinsky model with the same nu_t: the
+    same Cs and the same physical filter width Delta = filter_width d0 (cubeRootVol is dx here, the
+    cells being dx cubes, so deltaCoeff = filter_width d0 / dx).  Declared only when the scene
+    declares [effects.turbulence]; otherwise the case stays laminar."""
+    tp = FoamFile(case / "constant" / "turbulenceProperties")
+    tp["simulationType"] = "LES"
+    tp["LES"] = {
+        "LESModel": "Smagorinsky",
+        "turbulence": True,
+        "printCoeffs": True,
+        "delta": "cubeRootVol",
+        "cubeRootVolCoeffs": {"deltaCoeff": turb.filter_width * d0 / dx},
+        "SmagorinskyCoeffs": {"Ck": smagorinsky_ck(turb.smagorinsky), "Ce": SMAGORINSKY_CE},
+    }
+    (case / "0" / "nut").write_text(NUT_FIELD)
+
+
+NUT_FIELD = """FoamFile
+{
+    version     2.0;
+    format      ascii;
+    class       volScalarField;
+    location    "0";
+    object      nut;
+}
+
+// The Smagorinsky eddy viscosity, computed from the resolved strain each step (LES, no wall function).
+dimensions      [0 2 -1 0 0 0 0];
+
+internalField   uniform 0;
+
+boundaryField
+{
+    walls           { type zeroGradient; }
+    atmosphere      { type zeroGradient; }
+    upstream        { type cyclic; }
+    downstream      { type cyclic; }
+    frontAndBack    { type empty; }
+}
+"""
+
+
+def cell_centres(case: Path) -> np.ndarray:
+    """(n, 2) cell centres (m), written once by ``postProcess -func writeCellCentres``."""
+    path = case / "constant" / "C"
+    if not path.exists():
+        path = case / "0" / "C"
+    c = np.asarray(FoamFieldFile(path).internal_field, float)
+    return c[:, :2]
+
+
+def read_case_info(case: Path) -> dict:
+    path = Path(case) / CASE_INFO
+    if not path.exists():
+        raise CaseError(f"{case}: not an interFoam case written by `python -m openfoam_cases build` (no {CASE_INFO})")
+    return json.loads(path.read_text())

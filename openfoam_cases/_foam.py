@@ -1,0 +1,67 @@
+"""Finding and calling the stock OpenFOAM v1912 binaries (Debian's ``openfoam`` package)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
+INSTALL_HINT = (
+    "interFoam not found: install OpenFOAM v1912 (Debian/Ubuntu: `apt-get update && apt-get install -y openfoam`; "
+    "`make test` and `make plunging` do this themselves when run as root)"
+)
+
+
+class FoamError(RuntimeError):
+    """An OpenFOAM tool failed or is missing; the message carries the log's last lines."""
+
+
+def foam_env(case: Path | None = None) -> dict[str, str]:
+    """The environment the binaries need.  Sourcing Debian's etc/bashrc breaks the shell (a helper
+    it calls is missing); WM_PROJECT_DIR alone is enough (../shared/notes/openfoam-v1912.md)."""
+    env = dict(os.environ)
+    if "WM_PROJECT_DIR" not in env and Path(DEBIAN_PROJECT_DIR, "etc").is_dir():
+        env["WM_PROJECT_DIR"] = DEBIAN_PROJECT_DIR
+    env.setdefault("OMPI_MCA_btl_vader_single_copy_mechanism", "none")  # containers without CMA
+    if case is not None:
+        env["PWD"] = str(Path(case).resolve())  # else OpenFOAM warns on every rank that PWD is not the cwd
+    return env
+
+
+def have_openfoam() -> bool:
+    return shutil.which("interFoam") is not None and shutil.which("blockMesh") is not None
+
+
+def require_openfoam() -> None:
+    if not have_openfoam():
+        raise FoamError(INSTALL_HINT)
+
+
+def log_tail(path: Path, lines: int = 25) -> str:
+    try:
+        text = path.read_text(errors="replace").splitlines()
+    except OSError:
+        return "(no log)"
+    return "\n".join(text[-lines:])
+
+
+def foam_run(args: list[str], case: Path, log_name: str) -> None:
+    """Run one OpenFOAM utility in ``case`` with its output in ``case/log.<log_name>``; a non-zero
+    exit raises :class:`FoamError` with the log's last lines."""
+    require_openfoam()
+    log = case / f"log.{log_name}"
+    with open(log, "w") as f:
+        proc = subprocess.run(args, cwd=case, env=foam_env(case), stdout=f, stderr=subprocess.STDOUT)
+    if proc.returncode != 0:
+        raise FoamError(f"{' '.join(args)} failed in {case} (exit {proc.returncode}); {log}:\n{log_tail(log)}")
+
+
+def mpirun_prefix(n: int) -> list[str]:
+    """``mpirun -np n`` (with --allow-run-as-root where it is needed, and --oversubscribe so that a
+    2-rank test also runs on a 1-core machine)."""
+    cmd = ["mpirun", "-np", str(n), "--oversubscribe"]
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        cmd.insert(1, "--allow-run-as-root")
+    return cmd

@@ -1,0 +1,258 @@
+"""Reading an interFoam fishway run back and measuring it as the MPS run is measured.
+
+Discharge per unit width q (m^2/s) through a section is the water flux the VOF advection used,
+sum(alphaPhi0.water) over the section's faces (stock ``surfaceFieldValue`` every step) divided by
+the cell depth dz; its integral over time is the water volume that crossed, so a window's mean q
+is exact in the same sense as the MPS particle count.  The crest section is the downstream cyclic
+patch, x = Lp (as in MPS); the mid-pool section is the face line nearest to MPS's mid-pool x.
+
+The flow field: cells with alpha >= 0.5 stand for water, their centres and velocities go into the
+same time-mean grid (2 d0 cells of the scene's d0) and the same regime criterion as MPS
+(``mps._fishway.flow_measures``).  The free surface eta(x) is the top of the alpha = 0.5
+iso-line (stock ``surfaces``) in each 2 d0 bin, the VOF counterpart of MPS's top particle.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+from foamlib import FoamFieldFile
+
+from mps._fishway import (
+    Snapshot,
+    TimeMeanField,
+    discharge_summary,
+    flow_measures,
+    picture_times,
+    regime_index,
+    surface_summary,
+)
+from mps._output import write_csv, write_json
+from mps._scene import load_scene
+
+from ._build import cell_centres, read_case_info
+from ._foam import FoamError
+
+SUMMARY = "summary.json"
+SERIES = "series.csv"
+
+
+def read_dat(case: Path, name: str) -> np.ndarray:
+    """A function object's table (time, values...) over every restart: postProcessing/NAME/<start>/*.dat,
+    later starts replacing what an earlier run wrote after them."""
+    root = case / "postProcessing" / name
+    starts = sorted((float(p.name), p) for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
+    if not starts:
+        raise FoamError(f"{case}: no output of function object {name!r} in postProcessing/ (did the run start?)")
+    parts = []
+    for k, (_, p) in enumerate(starts):
+        files = sorted(p.glob("*.dat"))
+        if not files:
+            continue
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # an empty file (a restart that wrote nothing)
+            a = np.atleast_2d(np.loadtxt(files[0], comments="#"))
+        if a.size == 0:
+            continue
+        t_next = starts[k + 1][0] if k + 1 < len(starts) else math.inf
+        parts.append(a[a[:, 0] <= t_next + 1e-12])
+    table = np.concatenate(parts) if parts else np.zeros((0, 2))
+    _, first = np.unique(np.round(table[:, 0], 9), return_index=True)
+    return table[np.sort(first)]
+
+
+def cumulative(table: np.ndarray, column: int, t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(t, integral of the column over time from t0): each step's value times its step length."""
+    t = np.concatenate([[t0], table[:, 0]])
+    v = table[:, column]
+    return t, np.concatenate([[0.0], np.cumsum(v * np.diff(t))])
+
+
+def surface_points(case: Path) -> list[tuple[float, np.ndarray]]:
+    """(t, (n, 2) points of the alpha = 0.5 iso-line) at every written output time."""
+    root = case / "postProcessing" / "freeSurface"
+    out = []
+    for p in sorted(root.iterdir(), key=lambda q: float(q.name)) if root.is_dir() else ():
+        files = list(p.glob("*.raw"))
+        if not files:
+            continue
+        a = np.loadtxt(files[0], comments="#", ndmin=2)
+        out.append((float(p.name), a[:, :2] if a.size else np.zeros((0, 2))))
+    return out
+
+
+def surface_profile(points: np.ndarray, bins: np.ndarray) -> np.ndarray:
+    """eta(x): the highest point of the alpha = 0.5 line in each x bin; NaN where a bin has none."""
+    k = np.digitize(points[:, 0], bins) - 1
+    eta = np.full(len(bins) - 1, np.nan)
+    for b in range(len(bins) - 1):
+        sel = k == b
+        if sel.any():
+            eta[b] = points[sel, 1].max()
+    return eta
+
+
+def water_snapshots(case: Path, t_min: float):
+    """Snapshot-like states of the water cells (alpha >= 0.5) at the written times >= t_min."""
+    centres = cell_centres(case)
+    for t in sorted(float(p.name) for p in case.iterdir() if _is_time(p)):
+        if t < t_min - 1e-9:
+            continue
+        d = case / _time_name(case, t)
+        alpha = np.asarray(FoamFieldFile(d / "alpha.water").internal_field, float)
+        u = np.asarray(FoamFieldFile(d / "U").internal_field, float)
+        if alpha.ndim == 0:
+            alpha = np.full(len(centres), float(alpha))
+        if u.ndim == 1:
+            u = np.tile(u, (len(centres), 1))
+        wet = alpha >= 0.5
+        yield t, Snapshot(t=t, pos=centres[wet], vel=u[wet, :2], n=np.ones(int(wet.sum())))
+
+
+def _is_time(p: Path) -> bool:
+    if not p.is_dir():
+        return False
+    try:
+        float(p.name)
+    except ValueError:
+        return False
+    return True
+
+
+def _time_name(case: Path, t: float) -> str:
+    for p in case.iterdir():
+        if _is_time(p) and abs(float(p.name) - t) < 1e-9:
+            return p.name
+    raise FileNotFoundError(t)
+
+
+def summarise(case: str | Path, log=print) -> dict:
+    """Write ``summary.json`` (the MPS run's keys for what both measure) and ``series.csv``."""
+    case = Path(case)
+    info = read_case_info(case)
+    scene = load_scene(case / "scene.toml")
+    fw = scene.fishway
+    d0 = scene.geometry.d0
+    dz = info["dz"]
+    g = abs(scene.effects.gravity.acceleration[1]) if scene.effects.gravity else 9.81
+    L = fw.pool_length
+    qt_scale = fw.slope * L**1.5 * math.sqrt(g)
+
+    crest = read_dat(case, "crest")            # t, sum alphaPhi0.water, sum phi
+    depth = read_dat(case, "crestDepth")       # t, areaIntegrate alpha.water
+    mid = read_dat(case, "midPool")            # t, sum alphaPhi0.water
+    volume = read_dat(case, "waterVolume")     # t, volIntegrate alpha.water
+    if not np.all(np.isfinite(crest[:, 1])) or not np.all(np.isfinite(volume[:, 1])):
+        raise FoamError(f"{case}: the run produced non-finite fluxes or volumes: it diverged")
+    steps = len(crest)
+    t_end = float(crest[-1, 0])
+    tc, vc = cumulative(crest, 1)
+    tm, vm = cumulative(mid, 1)
+    # Depth-mean velocity over the crest: flux / wetted area, each step.
+    n = min(len(crest), len(depth))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u_step = np.where(depth[:n, 1] > 0, crest[:n, 1] / depth[:n, 1], 0.0)
+
+    # Series at the output times (windows of output_interval), like the MPS series.csv.
+    dt_out = info["output_interval"]
+    t_out = np.round(np.arange(0.0, t_end + 1e-9, dt_out), 9)
+    c_out = np.interp(t_out, tc, vc) / dz
+    m_out = np.interp(t_out, tm, vm) / dz
+    surf = {round(t, 6): pts for t, pts in surface_points(case)}
+    x_mid = info["x_mid_pool"]
+    rows = []
+    for k, t in enumerate(t_out):
+        row = {"t": float(t), "water_area": float(np.interp(t, volume[:, 0], volume[:, 1]) / dz) if k else
+               info["water_area_initial"]}
+        if k:
+            w = t - t_out[k - 1]
+            row["q_crest"] = float((c_out[k] - c_out[k - 1]) / w)
+            row["q_mid"] = float((m_out[k] - m_out[k - 1]) / w)
+            sel = (crest[:n, 0] > t_out[k - 1] + 1e-12) & (crest[:n, 0] <= t + 1e-12)
+            row["u_crest"] = float(u_step[sel].mean()) if sel.any() else 0.0
+            row["Qt"] = row["q_crest"] / qt_scale
+        else:
+            row |= {"q_crest": 0.0, "q_mid": 0.0, "u_crest": 0.0, "Qt": 0.0}
+        pts = surf.get(round(float(t), 6))
+        if pts is not None and len(pts):
+            near = np.abs(pts[:, 0] - x_mid) < d0
+            row["level_mid_pool"] = float(pts[near, 1].max()) if near.any() else float("nan")
+        rows.append(row)
+    write_csv(case / SERIES, rows)
+
+    # The developed period.
+    t_dev = fw.developed_from
+    ta, tb = max(t_dev, 0.0), t_end
+    if tb - ta < 2 * dt_out:
+        raise FoamError(f"{case}: the run ended at {t_end:g} s, too soon after fishway.developed_from = {t_dev:g} s")
+    vol_c = lambda t: float(np.interp(t, tc, vc)) / dz  # noqa: E731
+    q_crest = (vol_c(tb) - vol_c(ta)) / (tb - ta)
+    q_mid = (float(np.interp(tb, tm, vm)) - float(np.interp(ta, tm, vm))) / dz / (tb - ta)
+    edges = np.arange(ta, tb + 1e-9, 1.0)
+    windows = [(vol_c(b) - vol_c(a)) / (b - a) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    dev_steps = crest[:n, 0] >= ta
+    u_crest = float(u_step[dev_steps].mean()) if dev_steps.any() else 0.0
+
+    field = TimeMeanField(fw, d0)
+    wanted = picture_times(fw, t_end)
+    panels = []
+    for t, snap in water_snapshots(case, ta):
+        field.add(snap)
+        if any(abs(t - w) < 1e-6 for w in wanted):
+            panels.append(snap)
+    if field.frames == 0:
+        raise FoamError(f"{case}: no written fields in the developed period (t >= {ta:g} s)")
+    bins = np.arange(0.0, L + 1e-9, 2 * d0)
+    xb = 0.5 * (bins[1:] + bins[:-1])
+    prof = np.array([surface_profile(p, bins) for t, p in surface_points(case) if t >= ta - 1e-9])
+    with warnings.catch_warnings():  # a bin dry in every snapshot has no mean: NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
+        eta_mean = np.nanmean(prof, axis=0)
+        eta_std = np.nanstd(prof, axis=0)
+    measures = flow_measures(fw, field, u_crest, xb, eta_mean)
+
+    a0 = info["water_area_initial"]
+    a1 = float(volume[-1, 1]) / dz
+    summary = {
+        "scene": scene.name,
+        "solver": "interFoam",
+        "status": "completed",
+        "dx": info["dx"],
+        "cells": info["cells"],
+        "np": info.get("np", 1),
+        "t": t_end,
+        "steps": steps,
+        "wall_time_s": info["wall_time_s"],
+        "water_area_initial": a0,
+        "water_area_final": a1,
+        "water_area_change": (a1 - a0) / a0,
+        "max_abs_water_area_change": float(np.max(np.abs(volume[:, 1] / dz - a0)) / a0),
+        "developed_period_s": [float(ta), float(tb)],
+        "snapshots": field.frames,
+        **discharge_summary(q_crest, q_mid, windows),
+        "u_crest": u_crest,
+        **regime_index(q_crest, fw, g),
+        **measures,
+        **surface_summary(xb, eta_mean, eta_std),
+    }
+    write_json(case / SUMMARY, summary)
+    _pictures(case, scene, summary, rows, field, panels)
+    log(
+        f"{scene.name} (interFoam, dx = {info['dx']:g} m, {info['cells']} cells): q = {q_crest:.4g} m^2/s "
+        f"(mid-pool {q_mid:.4g}), Qt = {summary['Qt']:.3f}, regime from the field: {summary['regime']} "
+        f"(R = {summary['R']:.2f}); water area change {100 * summary['water_area_change']:+.2f} %; "
+        f"{steps} steps in {info['wall_time_s']:.0f} s"
+    )
+    return summary
+
+
+def _pictures(case: Path, scene, summary: dict, rows: list[dict], field, panels) -> None:
+    """The MPS run's pictures, made from the VOF water cells: velocity vectors at the seed's
+    times, the surface profile, q(t) and the time-mean field (pictures/*.png)."""
+    from mps._pictures import fishway_pictures
+
+    title = f"{scene.name}, interFoam dx = {summary['dx']:g} m"
+    fishway_pictures(case / "pictures", scene.fishway, title, summary, rows, field, panels)

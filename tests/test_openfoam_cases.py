@@ -1,0 +1,239 @@
+"""The interFoam reference: case generation from the scene, split gravity, short runs (np 1 and 2),
+resume, the still pool, and the summary keys shared with MPS."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
+from openfoam_cases._mesh import initial_alpha
+
+from .conftest import ROOT, SCENES, scene
+
+# make test installs OpenFOAM and sets FISHWAY_REQUIRE_OPENFOAM=1, so there a missing interFoam
+# fails the suite instead of skipping it.
+needs_foam = pytest.mark.skipif(
+    not have_openfoam() and os.environ.get("FISHWAY_REQUIRE_OPENFOAM") != "1",
+    reason="interFoam not installed (make test installs it)",
+)
+
+
+@pytest.mark.parametrize("name", ["plunging", "streaming"])
+def test_mesh_blocks_follow_the_scene(name):
+    fw = scene(name).fishway
+    m = PoolMesh.of(fw, 0.01)
+    assert m.separation == (fw.pool_length, pytest.approx(-fw.drop))
+    # The atmosphere is the scene's top rounded up to whole bands of the drop above the crest.
+    assert fw.top - 1e-9 <= m.top < fw.top + fw.drop
+    assert (m.top - fw.weir_height) / fw.drop == pytest.approx(m.bands)
+    d = m.block_mesh_dict()
+    patches = dict(d["boundary"])
+    # Both cyclic halves have the same number of block faces (blockMesh matches them one to one).
+    assert len(patches["upstream"]["faces"]) == len(patches["downstream"]["faces"]) == m.bands - 1
+    nx = round((fw.pool_length - fw.weir_thickness) / 0.01)
+    nw = round(fw.weir_thickness / 0.01)
+    assert m.n_cells == nx * round(m.top / 0.01) + nw * round((m.top - fw.drop - fw.weir_height) / 0.01)
+
+
+@pytest.mark.parametrize(
+    "dx, key",
+    [
+        (0.02, "fishway.slope"),          # plunging drop 0.05 m is not a multiple of 0.02 m
+        (0.03, "fishway.pool_length"),    # 0.46 m of pool is not a multiple of 0.03 m
+        (-0.01, "--dx"),
+        (float("nan"), "--dx"),
+    ],
+)
+def test_mesh_size_that_does_not_fit_names_the_key(dx, key):
+    with pytest.raises(CaseError, match=key.replace(".", r"\.").replace("-", r"\-")):
+        PoolMesh.of(scene("plunging").fishway, dx)
+
+
+def test_split_gravity_makes_p_rgh_periodic():
+    fw = scene("plunging").fishway
+    T = (fw.pool_length, -fw.drop)
+    g_perp, g_par = split_gravity((0.0, -9.81), T)
+    assert g_perp @ np.array(T) == pytest.approx(0.0, abs=1e-12)        # p_rgh = p - rho g_perp.x periodic
+    assert g_perp + g_par == pytest.approx(np.array([0.0, -9.81]))     # nothing lost
+    # g_par drives the flow down the slope: |g_par| = g sin(theta), tan(theta) = S.
+    theta = math.atan(fw.slope)
+    assert np.linalg.norm(g_par) == pytest.approx(9.81 * math.sin(theta))
+    assert g_par[0] > 0 > g_par[1]
+
+
+def test_initial_fill_holds_the_mps_water_area():
+    # Cells cut by the level get their fraction, so the area equals the MPS fluid area exactly.
+    dx = 0.01
+    yc = np.arange(0.005, 0.3, dx)
+    centres = np.column_stack([np.zeros_like(yc), yc])
+    for fill in (0.2, 0.205, 0.1234):
+        assert initial_alpha(centres, fill, dx).sum() * dx == pytest.approx(fill, rel=1e-12)
+
+
+def test_build_refuses_a_scene_without_fishway(tmp_path):
+    with pytest.raises(CaseError, match=r"no \[fishway\] table"):
+        build_case(SCENES / "dam_break.toml", 0.01, tmp_path / "c")
+
+
+def test_cli_bad_dx_is_one_line_naming_the_key(tmp_path):
+    r = subprocess.run(
+        [sys.executable, "-m", "openfoam_cases", "build", str(SCENES / "plunging.toml"), "--dx", "0.03",
+         "--out", str(tmp_path / "c")],
+        capture_output=True, text=True, cwd=ROOT,
+    )
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr and "fishway.pool_length" in r.stderr
+    assert not (tmp_path / "c").exists()
+
+
+def _short_case(tmp_path, name, end=1.0, developed=0.5, *sets):
+    return build_case(SCENES / "plunging.toml", 0.01, tmp_path / name,
+                      [f"fishway.developed_from={developed}", *sets], end_time=end)
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory):
+    if not have_openfoam():
+        pytest.skip("interFoam not installed")
+    from openfoam_cases._run import run_case
+
+    case = _short_case(tmp_path_factory.mktemp("vof"), "serial")
+    return case, run_case(case, np=1, progress=False, log=lambda *a: None)
+
+
+@needs_foam
+def test_generated_case_runs_and_conserves_water(serial_run):
+    case, s = serial_run
+    assert "Mesh OK." in (case / "log.checkMesh").read_text()
+    assert s["status"] == "completed" and s["t"] == pytest.approx(1.0)
+    # MULES keeps the water volume to the solver tolerance; 1e-4 of the area leaves room for
+    # spray through the open top (none is expected in 1 s).
+    assert abs(s["water_area_change"]) < 1e-4
+    assert s["max_abs_water_area_change"] < 1e-4
+    # The water starts to flow over the crest (fill 4 cm above it) and both sections see it.
+    assert s["q_crest"] > 0.005 and s["q_mid_pool"] > 0.005
+    assert (case / "summary.json").exists() and (case / "series.csv").exists()
+    for pic in ("velocity.png", "surface.png", "discharge.png", "mean_velocity.png"):
+        assert (case / "pictures" / pic).stat().st_size > 1000
+
+
+@needs_foam
+def test_summary_has_the_mps_keys_for_what_both_measure(serial_run):
+    _, s = serial_run
+    shared = ["developed_period_s", "q_crest", "q_mid_pool", "q_spread_1s", "q_windows_1s", "u_crest", "Qt",
+              "Qt_says", "regime", "R", "x_impact", "circulation_upstream", "circulation_main",
+              "surface_x", "surface_mean", "surface_std", "wall_time_s", "steps"]
+    missing = [k for k in shared if k not in s]
+    assert not missing
+    json.dumps(s)  # plain JSON types only
+
+
+@needs_foam
+def test_two_ranks_give_the_serial_result(serial_run, tmp_path):
+    from openfoam_cases._run import run_case
+
+    _, s1 = serial_run
+    s2 = run_case(_short_case(tmp_path, "np2"), np=2, progress=False, log=lambda *a: None)
+    assert s2["np"] == 2
+    # Only the order of floating-point sums differs between 1 and 2 ranks (PCG to 1e-7): after 1 s
+    # of developing flow the discharge agrees to 1 %.
+    assert s2["q_crest"] == pytest.approx(s1["q_crest"], rel=0.01)
+    assert s2["water_area_final"] == pytest.approx(s1["water_area_final"], rel=1e-5)
+
+
+@needs_foam
+def test_stopped_run_resumes_from_its_latest_time(serial_run, tmp_path, monkeypatch):
+    from openfoam_cases import _run
+
+    _, s1 = serial_run
+    case = _short_case(tmp_path, "resumed")
+    real = _run.stages
+    monkeypatch.setattr(_run, "stages", lambda info: real(info)[:1])  # stop after the first stage
+    with pytest.raises(_run.FoamError, match="before its end time"):
+        _run.run_case(case, progress=False, log=lambda *a: None)
+    assert _run.latest_time(case) == pytest.approx(0.5)
+    monkeypatch.setattr(_run, "stages", real)
+    s = _run.run_case(case, progress=False, log=lambda *a: None)
+    # Binary fields restart exactly; the first resumed step recomputes dt from the saved Courant
+    # number, so the discharge agrees closely, not bit for bit.
+    assert s["q_crest"] == pytest.approx(s1["q_crest"], rel=0.01)
+    assert s["wall_time_s"] > 0
+
+
+@needs_foam
+def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
+    """Fill 4 cm below the crest: nothing may cross it and the water keeps its volume.  The water is
+    not perfectly still: split gravity leaves a spurious current, measured 0.03 m/s rms (0.09 m/s at
+    most, a near-wall checkerboard at the upstream weir) after 1-2 s at dx = 0.01 m, the same level
+    with air 10x lighter (so it is not the air drift).  The bound below records that level."""
+    from openfoam_cases._results import water_snapshots
+    from openfoam_cases._run import run_case
+
+    case = _short_case(tmp_path, "still", 1.0, 0.5, "fishway.fill_depth=0.12")
+    s = run_case(case, progress=False, log=lambda *a: None)
+    assert abs(s["q_crest"]) < 1e-6     # m^2/s: no water over a crest 4 cm above the surface
+    assert abs(s["water_area_change"]) < 1e-5
+    *_, (t, last) = water_snapshots(case, 0.0)
+    speed = np.hypot(*last.vel.T)
+    assert np.sqrt((speed**2).mean()) < 0.05   # m/s, the measured spurious level with margin
+    assert speed.max() < 0.15
+
+
+@needs_foam
+def test_collapsing_time_step_is_reported_as_divergence(tmp_path, monkeypatch):
+    # A diverging interFoam run shrinks dt without end instead of stopping; the runner kills it.
+    # Here every step counts as collapsed, so the guard must fire within its first 5 steps.
+    from openfoam_cases import _run
+
+    case = _short_case(tmp_path, "diverge")
+    monkeypatch.setattr(_run, "COLLAPSED_DT", 1.0)
+    monkeypatch.setattr(_run, "COLLAPSED_STEPS", 5)
+    with pytest.raises(_run.FoamError, match="diverged"):
+        _run.run_case(case, progress=False, log=lambda *a: None)
+    assert not (case / "summary.json").exists()
+
+
+@needs_foam
+def test_crashed_run_reports_the_log_tail(tmp_path):
+    from openfoam_cases import FoamError
+    from openfoam_cases._run import run_case
+
+    case = _short_case(tmp_path, "crash")
+    (case / "0" / "U").unlink()
+    with pytest.raises(FoamError, match="interFoam failed") as e:
+        run_case(case, progress=False, log=lambda *a: None)
+    assert "log.interFoam" in str(e.value) and "U" in str(e.value)
+    assert not (case / "summary.json").exists()
+
+
+def test_smagorinsky_coefficient_matches_the_mps_effect():
+    from openfoam_cases._build import SMAGORINSKY_CE, smagorinsky_ck
+
+    # OpenFOAM's defaults Ck = 0.094, Ce = 1.048 are Cs = (Ck^1.5 / Ce^0.5)^0.5 = 0.1678.
+    cs_default = (0.094**1.5 / SMAGORINSKY_CE**0.5) ** 0.5
+    assert smagorinsky_ck(cs_default) == pytest.approx(0.094, rel=1e-12)
+    for cs in (0.1, 0.12, 0.2):
+        ck = smagorinsky_ck(cs)
+        assert ck**1.5 / SMAGORINSKY_CE**0.5 == pytest.approx(cs**2, rel=1e-12)
+
+
+@needs_foam
+def test_turbulence_is_modelled_only_when_the_scene_declares_it(tmp_path):
+    from foamlib import FoamFile
+
+    laminar = _short_case(tmp_path, "laminar")
+    assert FoamFile(laminar / "constant" / "turbulenceProperties")["simulationType"] == "laminar"
+    assert not (laminar / "0" / "nut").exists()
+    les = _short_case(tmp_path, "les", 1.0, 0.5, "effects.turbulence={smagorinsky=0.15, filter_width=3.1}")
+    tp = FoamFile(les / "constant" / "turbulenceProperties")
+    assert tp["simulationType"] == "LES" and tp["LES", "LESModel"] == "Smagorinsky"
+    # The same physical filter width as MPS: 3.1 d0 with d0 = dx = 0.01 m.
+    assert tp["LES", "cubeRootVolCoeffs", "deltaCoeff"] == pytest.approx(3.1)
+    assert (les / "0" / "nut").exists()
