@@ -32,8 +32,9 @@ openfoam:
 test: $(STAMP) openfoam
 	FISHWAY_REQUIRE_OPENFOAM=1 $(PY) -m pytest -q
 
-# Main job: the plunging pool-and-weir fishway (seed Fig. 4), 24 s of MPS, its analysis
-# (results/plunging/fishway.json, pictures/) and the validation tests on regime and surface.
+# Main job: the plunging pool-and-weir fishway (seed Fig. 4): 24 s of MPS (results/plunging/mps),
+# 24 s of interFoam on the same scene (results/plunging/vof), their comparison (results/plunging/
+# report.md, report.html, comparison.json, pictures/) and the validation tests on regime and surface.
 # An interrupted run is resumed from its checkpoint by running the target again.
 plunging: $(STAMP) openfoam
 	@$(MAKE) --no-print-directory fishway CASE=plunging
@@ -42,39 +43,43 @@ streaming: $(STAMP) openfoam
 	@$(MAKE) --no-print-directory fishway CASE=streaming
 
 fishway:
-	@if [ -f results/$(CASE).new/checkpoint.npz ]; then \
-	  echo "resuming the interrupted run in results/$(CASE).new"; \
-	  $(PY) -m mps run --resume results/$(CASE).new; \
+	@mkdir -p results/$(CASE)
+	@if [ -f results/$(CASE)/mps.new/checkpoint.npz ]; then \
+	  echo "resuming the interrupted MPS run in results/$(CASE)/mps.new"; \
+	  $(PY) -m mps run --resume results/$(CASE)/mps.new; \
 	else \
-	  rm -rf results/$(CASE).new; $(PY) -m mps run scenes/$(CASE).toml --out results/$(CASE).new; \
+	  rm -rf results/$(CASE)/mps.new; $(PY) -m mps run scenes/$(CASE).toml --out results/$(CASE)/mps.new; \
 	fi
-	rm -rf results/$(CASE).prev; if [ -d results/$(CASE) ]; then mv results/$(CASE) results/$(CASE).prev; fi
-	mv results/$(CASE).new results/$(CASE)
-	@[ -f results/$(CASE)/fishway.json ] || $(PY) -m mps analyse results/$(CASE)
-	@if [ -f results/$(CASE)_vof.new/case.json ]; then \
-	  echo "resuming the interrupted interFoam run in results/$(CASE)_vof.new"; \
+	rm -rf results/$(CASE)/mps.prev; if [ -d results/$(CASE)/mps ]; then mv results/$(CASE)/mps results/$(CASE)/mps.prev; fi
+	mv results/$(CASE)/mps.new results/$(CASE)/mps
+	@[ -f results/$(CASE)/mps/fishway.json ] || $(PY) -m mps analyse results/$(CASE)/mps
+	@if [ -f results/$(CASE)/vof.new/case.json ]; then \
+	  echo "resuming the interrupted interFoam run in results/$(CASE)/vof.new"; \
 	else \
-	  rm -rf results/$(CASE)_vof.new; \
-	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --out results/$(CASE)_vof.new; \
+	  rm -rf results/$(CASE)/vof.new; \
+	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --out results/$(CASE)/vof.new; \
 	fi
-	$(PY) -m openfoam_cases run results/$(CASE)_vof.new --np $(VOF_NP)
-	rm -rf results/$(CASE)_vof.prev; if [ -d results/$(CASE)_vof ]; then mv results/$(CASE)_vof results/$(CASE)_vof.prev; fi
-	mv results/$(CASE)_vof.new results/$(CASE)_vof
+	$(PY) -m openfoam_cases run results/$(CASE)/vof.new --np $(VOF_NP)
+	rm -rf results/$(CASE)/vof.prev; if [ -d results/$(CASE)/vof ]; then mv results/$(CASE)/vof results/$(CASE)/vof.prev; fi
+	mv results/$(CASE)/vof.new results/$(CASE)/vof
+	-$(PY) -m compare results/$(CASE)/mps results/$(CASE)/vof --out results/$(CASE)
 	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "$(CASE) and not converges"; \
 	status=$$?; \
-	echo "results: results/$(CASE)/ (MPS: fishway.json, series.csv, summary.json, pictures/*.png, frames.pvd for ParaView)"; \
-	echo "         results/$(CASE)_vof/ (interFoam dx = $(VOF_DX) m: summary.json, series.csv, pictures/*.png, case.foam for ParaView)"; \
+	echo "results: results/$(CASE)/report.md (and report.html, comparison.json, pictures/)"; \
+	echo "         results/$(CASE)/mps/ (MPS: fishway.json, series.csv, summary.json, pictures/, frames.pvd for ParaView)"; \
+	echo "         results/$(CASE)/vof/ (interFoam dx = $(VOF_DX) m: summary.json, series.csv, pictures/, case.foam for ParaView)"; \
 	exit $$status
 
-# The interFoam mesh check: CASE again at half of VOF_DX (results/CASE_vof_fine), then the test that
+# The interFoam mesh check: CASE again at half of VOF_DX (results/CASE/vof_fine), then the test that
 # the developed discharge of the two meshes agrees.  Run after make CASE.
 vof_convergence: $(STAMP) openfoam
-	@if [ ! -f results/$(CASE)_vof_fine.new/case.json ]; then \
-	  rm -rf results/$(CASE)_vof_fine.new; \
-	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $$($(PY) -c "print($(VOF_DX) / 2)") --out results/$(CASE)_vof_fine.new; \
+	@if [ ! -f results/$(CASE)/vof_fine.new/case.json ]; then \
+	  rm -rf results/$(CASE)/vof_fine.new; \
+	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $$($(PY) -c "print($(VOF_DX) / 2)") \
+	    --out results/$(CASE)/vof_fine.new; \
 	fi
-	$(PY) -m openfoam_cases run results/$(CASE)_vof_fine.new --np $(VOF_NP)
-	rm -rf results/$(CASE)_vof_fine; mv results/$(CASE)_vof_fine.new results/$(CASE)_vof_fine
+	$(PY) -m openfoam_cases run results/$(CASE)/vof_fine.new --np $(VOF_NP)
+	rm -rf results/$(CASE)/vof_fine; mv results/$(CASE)/vof_fine.new results/$(CASE)/vof_fine
 	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "converges and $(CASE)"
 
 dam_break: $(STAMP)
@@ -92,7 +97,7 @@ bench: $(STAMP) openfoam
 	$(PY) bench/bench_vof.py --scene plunging --dx 0.01 0.005 --out bench/results.json
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check mps openfoam_cases tests bench
+	$(VENV)/bin/ruff check mps openfoam_cases compare tests bench
 
 clean:
 	rm -rf results .pytest_cache

@@ -224,6 +224,9 @@ class Fishway:
     """Height (m) below which the streaming pool should be nearly still (seed: y < 0.4 m); 0: no check."""
     picture_times: tuple[float, ...] = ()
     """Times (s) of the velocity-vector panels (seed Figs. 4-5); empty: every 0.5 s of the developed period."""
+    seed_regime: str = ""
+    """The regime the seed reports for this pool ('plunging' or 'streaming'; '' for none): what the
+    comparison report and the validation tests check each solver against."""
 
     @property
     def drop(self) -> float:
@@ -502,6 +505,8 @@ def expand_fishway(tree: dict) -> dict:
         raise SceneError(f"fishway.weir_thickness: {fw.weir_thickness} m leaves no pool in {fw.pool_length} m")
     if fw.top <= fw.fill_depth + fw.drop:
         raise SceneError(f"fishway.top: {fw.top} m must be above fill_depth + drop ({fw.fill_depth + fw.drop:g} m)")
+    if fw.seed_regime not in ("", "plunging", "streaming"):
+        raise SceneError(f"fishway.seed_regime: {fw.seed_regime!r} is not 'plunging', 'streaming' or ''")
     if fw.developed_from < 0 or fw.quiet_below < 0:
         raise SceneError("fishway.developed_from and fishway.quiet_below: must be >= 0")
     geometry = tree.get("geometry", {})

@@ -57,8 +57,15 @@ def test_dam_break_front_against_martin_moyce(dam_break):
 # The fishway (issue 3): 24 s of each regime, measured by mps analyse (fishway.json).
 
 
+def _comparison(name: str) -> dict:
+    path = RESULTS / name / "comparison.json"
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `make {name}` first")
+    return json.loads(path.read_text())
+
+
 def _fishway(name: str):
-    run = RESULTS / name
+    run = RESULTS / name / "mps"
     for f in ("summary.json", "fishway.json", "series.csv"):
         if not (run / f).exists():
             pytest.fail(f"{run}/{f} missing: run `make {name}` first")
@@ -118,21 +125,20 @@ def test_streaming_regime():
 
 
 # ---------------------------------------------------------------------------------------------
-# The interFoam reference (issue 4): results/<scene>_vof from make plunging / make streaming.
+# The interFoam reference (issue 4): results/<scene>/vof from make plunging / make streaming.
 
 
-def _vof(name: str) -> dict:
-    run = RESULTS / name
+def _vof(name: str, which: str = "vof") -> dict:
+    run = RESULTS / name / which
     if not (run / "summary.json").exists():
-        case = name.split("_")[0]
-        how = f"make vof_convergence CASE={case}" if name.endswith("_fine") else f"make {case}"
+        how = f"make vof_convergence CASE={name}" if which == "vof_fine" else f"make {name}"
         pytest.fail(f"{run}/summary.json missing: run `{how}` first")
     return json.loads((run / "summary.json").read_text())
 
 
 @pytest.fixture(scope="module", params=["plunging", "streaming"])
 def vof_run(request):
-    return request.param, _vof(f"{request.param}_vof")
+    return request.param, _vof(request.param)
 
 
 def test_vof_24_s_ran_soundly(vof_run):
@@ -148,7 +154,7 @@ def test_vof_24_s_ran_soundly(vof_run):
 
 
 def test_vof_plunging_regime():
-    s = _vof("plunging_vof")
+    s = _vof("plunging")
     assert s["Qt"] < 0.25  # Rajaratnam & Katopodis: plunging below 0.25 (seed: 0.24)
     assert s["regime"] == "plunging"  # the same field criterion as MPS (R >= 0.5)
     assert 0.1 <= s["x_impact"] <= 0.3  # seed Fig. 4: the nappe hits the floor near x = 0.2 m
@@ -156,7 +162,7 @@ def test_vof_plunging_regime():
 
 
 def test_vof_streaming_regime():
-    s = _vof("streaming_vof")
+    s = _vof("streaming")
     assert s["Qt"] > 0.25  # seed: 1.48
     assert s["regime"] == "streaming"
     assert s["quiet_speed_ratio"] < 0.1  # seed Fig. 5: y < 0.4 m nearly still
@@ -166,7 +172,37 @@ def test_vof_streaming_regime():
 def test_vof_discharge_converges_with_mesh(name):
     """make vof_convergence CASE=NAME runs the scene again at half the cell size: the developed
     discharge of the two meshes must agree within 10 % (about twice the 1 s spread of q)."""
-    coarse, fine = _vof(f"{name}_vof"), _vof(f"{name}_vof_fine")
+    coarse, fine = _vof(name), _vof(name, "vof_fine")
     assert fine["dx"] == pytest.approx(coarse["dx"] / 2)
     print(f"{name}: q = {coarse['q_crest']:.4g} (dx {coarse['dx']}) vs {fine['q_crest']:.4g} m^2/s (dx {fine['dx']})")
     assert fine["q_crest"] == pytest.approx(coarse["q_crest"], rel=0.10)
+
+
+# ---------------------------------------------------------------------------------------------
+# The comparison (issue 5): results/<scene>/comparison.json from make plunging / make streaming.
+
+
+@pytest.mark.parametrize("name", ["plunging", "streaming"])
+def test_surface_shape_agrees_between_the_solvers(name):
+    c = _comparison(name)
+    m = c["metrics"]["surface_rms_over_mean_depth"]
+    print(f"{name}: surface RMS difference {m['value']:.3f} of the mean depth {m['mean_depth']:.3f} m")
+    assert m["value"] <= m["tolerance"]  # each mean surface within 10 % of the mean depth of the other
+    if name == "streaming":  # seed Fig. 5: the surface dips, then peaks just upstream of the downstream weir
+        assert c["metrics"]["surface_dips_then_peaks_mps"]["pass"]
+        assert c["metrics"]["surface_dips_then_peaks_interFoam"]["pass"]
+
+
+@pytest.mark.parametrize("name", ["plunging", "streaming"])
+def test_regime_index_agrees_between_the_solvers(name):
+    c = _comparison(name)
+    m = c["metrics"]
+    qt = m["Qt_relative_difference"]
+    print(f"{name}: Qt MPS {qt['mps']:.3f}, interFoam {qt['interFoam']:.3f}")
+    assert m["Qt_in_seed_regime_mps"]["pass"] and m["Qt_in_seed_regime_interFoam"]["pass"]
+    assert m["Qt_relative_difference"]["value"] <= m["Qt_relative_difference"]["tolerance"]  # within 10 %
+
+
+def test_plunging_velocity_fields_agree():
+    m = _comparison("plunging")["metrics"]["velocity_mean_correlation"]
+    assert m["value"] >= m["tolerance"]  # time-mean vector correlation at least 0.8 (issue 5's aim)

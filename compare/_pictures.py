@@ -1,0 +1,106 @@
+"""Pictures of the comparison (matplotlib, PNG): both solvers side by side."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from mps._pictures import _pyplot, _save, _weirs
+
+COLOURS = {"mps": "tab:blue", "interFoam": "tab:orange"}
+
+
+def _frame(ax, fw, top: float) -> None:
+    _weirs(ax, fw)
+    ax.set_xlim(-fw.weir_thickness - 0.01, fw.pool_length + 0.05)
+    ax.set_ylim(-fw.drop - 0.02, top)
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=7)
+
+
+def velocity_side_by_side(pairs, fw, path: Path, title: str, arrow: float = 0.05, vmax: float = 2.0) -> None:
+    """Instantaneous vectors at matched times: one row per time, MPS left, interFoam right."""
+    plt = _pyplot()
+    top = max(max(s.points[:, 1].max() for pair in pairs for s in pair), fw.fill_depth) + 0.03
+    w = fw.pool_length + fw.weir_thickness + 0.06
+    fig, axes = plt.subplots(len(pairs), 2, figsize=(9.0, 0.4 + len(pairs) * 4.2 * top / w), squeeze=False)
+    for row, pair in zip(axes, pairs, strict=True):
+        for ax, s in zip(row, pair, strict=True):
+            _frame(ax, fw, top)
+            speed = np.hypot(*s.velocity.T)
+            ax.quiver(s.points[:, 0], s.points[:, 1], s.velocity[:, 0], s.velocity[:, 1], speed, cmap="viridis",
+                      angles="xy", scale_units="xy", scale=1.0 / arrow, width=0.002, clim=(0, vmax))
+            ax.set_title(f"{s.solver}, t = {s.t:.1f} s", fontsize=9)
+    fig.suptitle(f"{title}: velocity (an arrow {arrow:g} m long is 1 m/s; colour: speed 0-{vmax:g} m/s)", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def mean_fields(grid, means: dict, fw, path: Path, title: str) -> None:
+    """Time-mean velocity of each solver on the common grid and the magnitude of their difference."""
+    plt = _pyplot()
+    xc, yc = grid.axes
+    X, Y = np.meshgrid(xc, yc, indexing="ij")
+    (na, ua), (nb, ub) = means.items()
+    shape = X.shape
+    diff = np.hypot(*(ua - ub).T).reshape(shape)
+    top = float(np.nanmax(np.where(np.isfinite(ua[:, 0]) | np.isfinite(ub[:, 0]), grid.nodes[:, 1], np.nan))) + 0.04
+    fig, axes = plt.subplots(1, 3, figsize=(13.0, 1.0 + 4.0 * top / (fw.pool_length + 0.1)), layout="constrained")
+    vmax = float(np.nanpercentile(np.hypot(*np.vstack([ua, ub]).T), 98)) or 1.0
+    for ax, (name, u) in zip(axes[:2], ((na, ua), (nb, ub)), strict=True):
+        sp = np.hypot(*u.T).reshape(shape)
+        pc = ax.pcolormesh(X, Y, sp, cmap="viridis", vmin=0, vmax=vmax, shading="nearest")
+        ax.quiver(X, Y, u[:, 0].reshape(shape), u[:, 1].reshape(shape), angles="xy", scale_units="xy",
+                  scale=20.0, width=0.002)
+        _frame(ax, fw, top)
+        ax.set_title(f"{name}: time-mean velocity", fontsize=9)
+    fig.colorbar(pc, ax=axes[:2], label="speed (m/s)", shrink=0.8)
+    pc = axes[2].pcolormesh(X, Y, diff, cmap="magma", vmin=0, vmax=vmax, shading="nearest")
+    _frame(axes[2], fw, top)
+    axes[2].set_title(f"|{na} - {nb}| where both are water", fontsize=9)
+    fig.colorbar(pc, ax=axes[2], label="m/s", shrink=0.8)
+    fig.suptitle(title, fontsize=9)
+    _save(fig, path)
+    plt.close(fig)
+
+
+def surfaces(results: dict, fw, path: Path, title: str) -> None:
+    """Time-mean surface eta(x) of each solver with +- one standard deviation."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    for name, r in results.items():
+        x = np.asarray(r["surface_x"], float)
+        m = np.asarray(r["surface_mean"], float)
+        s = np.asarray(r["surface_std"], float)
+        ax.plot(x, m, color=COLOURS.get(name), label=f"{name} (time mean)")
+        ax.fill_between(x, m - s, m + s, color=COLOURS.get(name), alpha=0.2, lw=0)
+    _weirs(ax, fw)
+    ax.set_xlim(-fw.weir_thickness - 0.01, fw.pool_length + 0.05)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("eta (m above the pool floor)")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{title}: free surface over the developed period (band: +- 1 std)", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def discharges(series: dict, results: dict, path: Path, title: str) -> None:
+    """q(t) over the crest of each solver, with the developed-period means."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 3.4))
+    for name, rows in series.items():
+        t = np.array([r["t"] for r in rows[1:]])
+        q = np.array([r["q_crest"] for r in rows[1:]])
+        ax.plot(t, q, lw=0.6, color=COLOURS.get(name), label=f"{name}: q over the crest")
+        ta, tb = results[name]["developed_period_s"]
+        ax.hlines(results[name]["q_crest"], ta, tb, color=COLOURS.get(name), lw=2)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("q (m^2/s)")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{title}: discharge per unit width (bars: developed-period means)", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)

@@ -1,0 +1,296 @@
+"""The comparison of an MPS run and an interFoam case of the same fishway scene.
+
+``compare_runs(mps_dir, vof_dir, out_dir)`` reads both (their summaries, series and developed-period
+snapshots), puts both time-mean fields on one grid, computes every metric with its tolerance, and
+writes ``comparison.json`` (every metric by name: value, tolerance, pass), ``report.md``,
+``report.html`` and ``pictures/`` into ``out_dir``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mps._fishway import QT_PLUNGING_LIMIT, picture_times
+from mps._output import atomic_write, write_json
+from mps._scene import load_scene
+
+from . import _pictures as pics
+from ._grid import Grid, TimeMeanOnGrid
+from ._metrics import (
+    dips_then_peaks,
+    relative_difference,
+    scalar_difference,
+    surface_difference,
+    surface_peak,
+    velocity_difference,
+)
+from ._snapshot import mps_snapshots, vof_snapshots
+
+# Tolerances, each with its reason (the issue's aims where it states them).
+TOL_Q = 0.10
+"""Mean discharge of the two within 10 % (issue 5's aim; Qt follows q, so the same for Qt)."""
+TOL_SURFACE = 0.10
+"""Mean surface profiles within 10 % of the mean depth (issue 5's aim)."""
+TOL_CORRELATION = 0.8
+"""Time-mean velocity vector correlation at least 0.8 (issue 5's aim for the plunging case)."""
+TOL_VELOCITY_RMS = 0.3
+"""RMS difference of the time-mean velocity under 0.3 of the crest velocity: the jet's path is
+the same (a jet on the floor against one at the surface differs by about one crest velocity)."""
+
+
+POOL_KEYS = ("slope", "pool_length", "weir_height", "weir_thickness", "fill_depth", "top")
+"""The [fishway] keys that make the pool: both runs must agree on them (the analysis keys may differ)."""
+
+
+class CompareError(ValueError):
+    """A run folder that cannot be compared (the message names the folder and what is missing)."""
+
+
+def _need(path: Path, what: str) -> Path:
+    if not path.exists():
+        raise CompareError(f"{path}: missing ({what})")
+    return path
+
+
+def _series(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in r.items() if v not in ("", None)} for r in csv.DictReader(f)]
+
+
+def _metric(value, tolerance=None, sense: str = "", passed=None, **extra) -> dict:
+    """One metric: value, tolerance and pass (``sense`` '<=' or '>=' decides pass from tolerance)."""
+    if passed is None and tolerance is not None and value is not None and not (
+        isinstance(value, float) and math.isnan(value)
+    ):
+        passed = bool(value <= tolerance) if sense == "<=" else bool(value >= tolerance)
+    elif passed is None and tolerance is not None:
+        passed = False
+    return {"value": value, "tolerance": tolerance, "sense": sense, "pass": passed, **extra}
+
+
+def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, log=print) -> dict:
+    start = time.perf_counter()
+    mps_dir, vof_dir, out_dir = Path(mps_dir), Path(vof_dir), Path(out_dir)
+    scene = load_scene(_need(mps_dir / "scene.toml", "the MPS run's scene"))
+    fw = scene.fishway
+    if fw is None:
+        raise CompareError(f"{mps_dir / 'scene.toml'}: not a fishway scene")
+    vof_scene = load_scene(_need(vof_dir / "scene.toml", "the interFoam case's scene"))
+    for key in POOL_KEYS:
+        if getattr(vof_scene.fishway, key) != getattr(fw, key):
+            raise CompareError(f"{vof_dir}: fishway.{key} = {getattr(vof_scene.fishway, key)} differs from "
+                               f"{getattr(fw, key)} in {mps_dir}: not the same pool")
+    if not fw.seed_regime and vof_scene.fishway.seed_regime:
+        fw = vof_scene.fishway
+    results = {
+        "mps": json.loads(_need(mps_dir / "fishway.json", "run `python -m mps analyse` on it").read_text()),
+        "interFoam": json.loads(_need(vof_dir / "summary.json", "run `python -m openfoam_cases run`").read_text()),
+    }
+    mps_summary = json.loads(_need(mps_dir / "summary.json", "the MPS run's summary").read_text())
+    series = {"mps": _series(mps_dir / "series.csv"), "interFoam": _series(_need(vof_dir / "series.csv", "series"))}
+    d0 = scene.geometry.d0
+    t_dev = fw.developed_from
+    L, tw = fw.pool_length, fw.weir_thickness
+
+    # Both time-mean fields on one grid; instantaneous pairs at matched times for the pictures.
+    grid = Grid.of_fishway(fw, d0)
+    radius = 1.5 * grid.h
+    fields = {name: TimeMeanOnGrid(grid, radius) for name in ("mps", "interFoam")}
+    wanted = picture_times(fw, min(r["t"] for r in (mps_summary, results["interFoam"])))
+    wanted = wanted[:: max(1, len(wanted) // 4)][:4]
+    panels: dict[str, dict[float, object]] = {"mps": {}, "interFoam": {}}
+    for name, snaps in (("mps", mps_snapshots(mps_dir, t_dev)), ("interFoam", vof_snapshots(vof_dir, t_dev))):
+        for s in snaps:
+            fields[name].add(s)
+            for w in wanted:
+                if abs(s.t - w) < 1e-6:
+                    panels[name][w] = s
+    if min(f.frames for f in fields.values()) == 0:
+        raise CompareError(f"no snapshots after fishway.developed_from = {t_dev} s in {mps_dir} or {vof_dir}")
+    means = {name: f.mean() for name, f in fields.items()}
+    u_ref = 0.5 * (results["mps"]["u_crest"] + results["interFoam"]["u_crest"])
+    vel = velocity_difference(means["mps"], means["interFoam"], u_ref)
+    fluct = scalar_difference(fields["mps"].fluctuation(), fields["interFoam"].fluctuation(), u_ref)
+
+    # Surfaces on the stations of the coarser profile (the finer one interpolated linearly).
+    xs = {n: np.asarray(r["surface_x"], float) for n, r in results.items()}
+    coarse = min(xs, key=lambda n: len(xs[n]))
+    x = xs[coarse]
+    eta = {n: _on_stations(xs[n], np.asarray(r["surface_mean"], float), x) for n, r in results.items()}
+    pool = x < L - tw
+    mean_depth = float(np.nanmean(np.concatenate([eta["mps"][pool], eta["interFoam"][pool]])))
+    surf = surface_difference(eta["mps"][pool], eta["interFoam"][pool], mean_depth)
+    near_weir = (0.5 * (L - tw), L - tw)
+    peaks = {n: surface_peak(x, e, *near_weir) for n, e in eta.items()}
+
+    q = {n: r["q_crest"] for n, r in results.items()}
+    qt = {n: r["Qt"] for n, r in results.items()}
+    seed = fw.seed_regime
+    metrics = {
+        "q_relative_difference": _metric(relative_difference(q["mps"], q["interFoam"]), TOL_Q, "<=",
+                                         mps=q["mps"], interFoam=q["interFoam"], unit="m^2/s"),
+        "Qt_relative_difference": _metric(relative_difference(qt["mps"], qt["interFoam"]), TOL_Q, "<=",
+                                          mps=qt["mps"], interFoam=qt["interFoam"]),
+        "surface_rms_over_mean_depth": _metric(surf["rms_over_depth"], TOL_SURFACE, "<=", mean_depth=mean_depth,
+                                               stations=surf["stations"]),
+        "velocity_mean_correlation": _metric(vel["correlation"], TOL_CORRELATION, ">=", nodes=vel["nodes"]),
+        "velocity_mean_rms_over_u_crest": _metric(vel["rms_difference"], TOL_VELOCITY_RMS, "<=", u_ref=u_ref),
+        "velocity_fluctuation_rms_over_u_crest": _metric(fluct["rms_difference"]),
+        "velocity_fluctuation_correlation": _metric(fluct["correlation"]),
+    }
+    for n in ("mps", "interFoam"):
+        r = results[n]
+        metrics[f"q_spread_1s_{n}"] = _metric(r["q_spread_1s"], unit="m^2/s")
+        if seed:
+            side = "plunging" if r["Qt"] < QT_PLUNGING_LIMIT else "streaming"
+            metrics[f"Qt_in_seed_regime_{n}"] = _metric(r["Qt"], passed=side == seed, seed_regime=seed,
+                                                        rule=f"plunging below Qt = {QT_PLUNGING_LIMIT}")
+            metrics[f"field_regime_{n}"] = _metric(r["regime"], passed=r["regime"] == seed, R=r["R"],
+                                                   rule=r["regime_criterion"])
+        metrics[f"surface_peak_near_weir_{n}"] = _metric(peaks[n]["x"], height=peaks[n]["height"], unit="m")
+        if seed == "streaming":
+            metrics[f"surface_dips_then_peaks_{n}"] = _metric(
+                bool(dips_then_peaks(x, eta[n], *near_weir)), passed=bool(dips_then_peaks(x, eta[n], *near_weir)),
+                rule="a minimum in the downstream half of the pool followed by a higher maximum before the weir")
+
+    wall = {
+        "mps_s": mps_summary.get("wall_time_s"),
+        "interFoam_s": results["interFoam"].get("wall_time_s"),
+        "comparison_s": None,
+    }
+    out_dir.mkdir(parents=True, exist_ok=True)
+    pdir = out_dir / "pictures"
+    title = scene.name
+    pairs = [(panels["mps"][w], panels["interFoam"][w]) for w in wanted
+             if w in panels["mps"] and w in panels["interFoam"]]
+    if pairs:
+        pics.velocity_side_by_side(pairs, fw, pdir / "velocity_side_by_side.png", title)
+    pics.mean_fields(grid, means, fw, pdir / "mean_velocity.png", title)
+    pics.surfaces(results, fw, pdir / "surface.png", title)
+    pics.discharges(series, results, pdir / "discharge.png", title)
+    wall["comparison_s"] = time.perf_counter() - start
+
+    comparison = {
+        "scene": scene.name,
+        "seed_regime": seed,
+        "mps_run": str(mps_dir),
+        "interFoam_case": str(vof_dir),
+        "grid": {"h": grid.h, "interpolation": f"linear least squares within r = {radius:g} m, weights 1 - d/r",
+                 "min_wet_fraction": 0.5},
+        "developed_period_s": {n: r["developed_period_s"] for n, r in results.items()},
+        "resolution": {"mps_d0": d0, "interFoam_dx": results["interFoam"].get("dx"),
+                       "mps_particles": mps_summary.get("particles", {}).get("fluid"),
+                       "interFoam_cells": results["interFoam"].get("cells")},
+        "wall_time": wall,
+        "metrics": metrics,
+        "passed": all(m["pass"] for m in metrics.values() if m["pass"] is not None),
+    }
+    write_json(out_dir / "comparison.json", comparison)
+    md = report_markdown(comparison, results, pairs != [])
+    atomic_write(out_dir / "report.md", md)
+    atomic_write(out_dir / "report.html", _html(md, scene.name))
+    failed = [k for k, m in metrics.items() if m["pass"] is False]
+    log(f"{scene.name}: comparison written to {out_dir}/report.md (html, comparison.json, pictures/); "
+        + (f"{len(failed)} metric(s) outside tolerance: {', '.join(failed)}" if failed
+           else "every metric within tolerance"))
+    return comparison
+
+
+def _on_stations(x_from: np.ndarray, eta: np.ndarray, x_to: np.ndarray) -> np.ndarray:
+    """eta given at x_from, linearly interpolated at x_to over its finite values (NaN outside them)."""
+    ok = np.isfinite(eta)
+    if ok.sum() < 2:
+        return np.full(len(x_to), np.nan)
+    out = np.interp(x_to, x_from[ok], eta[ok])
+    out[(x_to < x_from[ok][0]) | (x_to > x_from[ok][-1])] = np.nan
+    return out
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
+    m = c["metrics"]
+    res = c["resolution"]
+    lines = [
+        f"# {c['scene']}: MPS and interFoam on the same periodic pool",
+        "",
+        f"MPS run `{c['mps_run']}` (d0 = {res['mps_d0']} m, {res['mps_particles']} particles) and interFoam case "
+        f"`{c['interFoam_case']}` (dx = {res['interFoam_dx']} m, {res['interFoam_cells']} cells), both from the "
+        f"scene's `[fishway]` table, both from rest; measured over the developed period "
+        f"{c['developed_period_s']['mps'][0]:g}-{c['developed_period_s']['mps'][1]:g} s.  Seed regime: "
+        f"{c['seed_regime'] or 'none stated'}.",
+        "",
+        "## Metrics",
+        "",
+        "| metric | MPS | interFoam | value | tolerance | pass |",
+        "|---|---:|---:|---:|---:|:---:|",
+    ]
+    for name, d in m.items():
+        if name.endswith(("_mps", "_interFoam")):
+            continue
+        tol = f"{d['sense']} {_fmt(d['tolerance'])}" if d["tolerance"] is not None else "reported"
+        lines.append(f"| {name} | {_fmt(d.get('mps'))} | {_fmt(d.get('interFoam'))} | {_fmt(d['value'])} | {tol} | "
+                     f"{'' if d['pass'] is None else ('pass' if d['pass'] else '**fail**')} |")
+    lines += ["", "Per solver:", "", "| metric | MPS | interFoam | pass (MPS / interFoam) |", "|---|---:|---:|:---:|"]
+    seen = sorted({k.rsplit("_", 1)[0] for k in m if k.endswith(("_mps", "_interFoam"))})
+    for base in seen:
+        a, b = m.get(f"{base}_mps", {}), m.get(f"{base}_interFoam", {})
+
+        def ok(d):
+            return "" if d.get("pass") is None else ("pass" if d["pass"] else "**fail**")
+
+        lines.append(f"| {base} | {_fmt(a.get('value'))} | {_fmt(b.get('value'))} | {ok(a)} / {ok(b)} |")
+    rows = [("q over the crest (m^2/s)", "q_crest"), ("q through mid-pool (m^2/s)", "q_mid_pool"),
+            ("Qt", "Qt"), ("R (plunging if >= 0.5)", "R"), ("regime from the field", "regime"),
+            ("nappe impact x (m)", "x_impact"), ("circulation upstream (m^2/s)", "circulation_upstream"),
+            ("circulation main (m^2/s)", "circulation_main"), ("crest velocity (m/s)", "u_crest"),
+            ("void fraction below the crest", "void_fraction_below_crest")]
+    lines += ["", "## Each solver's own measures", "", "| | MPS | interFoam |", "|---|---:|---:|"]
+    lines += [f"| {label} | {_fmt(results['mps'].get(k))} | {_fmt(results['interFoam'].get(k))} |" for label, k in rows]
+    w = c["wall_time"]
+    lines += ["", "## Wall time", "", "| stage | s |", "|---|---:|",
+              f"| MPS run | {_fmt(w['mps_s'])} |", f"| interFoam run | {_fmt(w['interFoam_s'])} |",
+              f"| comparison | {_fmt(w['comparison_s'])} |", "",
+              "## Pictures", ""]
+    if side_by_side:
+        lines += ["Instantaneous velocity at matched times:", "", "![velocity](pictures/velocity_side_by_side.png)", ""]
+    lines += ["Time-mean velocity on the common grid and the magnitude of the difference:", "",
+              "![mean velocity](pictures/mean_velocity.png)", "",
+              "Free surface (time mean, band +- 1 std):", "", "![surface](pictures/surface.png)", "",
+              "Discharge over the crest:", "", "![discharge](pictures/discharge.png)", "",
+              "## How it is measured", "",
+              f"- Common grid: nodes every {c['grid']['h']:g} m over the pool; {c['grid']['interpolation']}; a node "
+              f"counts as water where it is wet in at least {c['grid']['min_wet_fraction']:g} of the snapshots, and "
+              "the "
+              "velocity metrics use the nodes both solvers call water.",
+              "- Velocity: RMS of the difference of the time-mean vectors over the mean crest velocity of the two; "
+              "vector correlation sum(a.b)/sqrt(sum|a|^2 sum|b|^2); the same for the RMS fluctuation |u'|.",
+              "- Surface: each solver's eta(x) (MPS: top particle, interFoam: top of the alpha = 0.5 line) in 2 d0 "
+              "bins; RMS difference over the pool stations divided by the mean depth.",
+              "- Discharge: the water crossing the crest section (particles counted, VOF flux integrated); "
+              "relative difference |a - b| / mean(a, b).", ""]
+    return "\n".join(lines)
+
+
+def _html(md: str, title: str) -> str:
+    import markdown
+
+    body = markdown.markdown(md, extensions=["tables"])
+    style = ("body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
+             "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 8px}img{max-width:100%}")
+    return f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{title}</title><style>{style}</style></head>" \
+           f"<body>\n{body}\n</body></html>\n"

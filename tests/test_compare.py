@@ -1,0 +1,178 @@
+"""compare/: metrics on synthetic inputs with known answers, and one short run of both solvers."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from compare import (
+    Grid,
+    Snapshot,
+    TimeMeanOnGrid,
+    dips_then_peaks,
+    interpolate,
+    relative_difference,
+    surface_difference,
+    surface_peak,
+    velocity_difference,
+)
+from openfoam_cases import have_openfoam
+
+from .test_openfoam_cases import needs_foam
+
+
+def _field(n=200, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(n, 2))
+
+
+def test_identical_fields_give_zero_difference_and_full_correlation():
+    u = _field()
+    m = velocity_difference(u, u.copy(), u_ref=0.7)
+    assert m["rms_difference"] == 0.0 and m["correlation"] == pytest.approx(1.0)
+    assert m["nodes"] == len(u)
+
+
+def test_velocity_difference_known_answers():
+    u = _field()
+    # A uniform offset du gives rms = |du| / u_ref exactly; a reversed field correlates at -1.
+    du = np.array([0.3, -0.4])
+    assert velocity_difference(u, u + du, u_ref=2.0)["rms_difference"] == pytest.approx(0.25)
+    assert velocity_difference(u, -u, u_ref=1.0)["correlation"] == pytest.approx(-1.0)
+    # Only nodes both call water count.
+    v = u.copy()
+    v[:50] = np.nan
+    assert velocity_difference(u, v, 1.0)["nodes"] == len(u) - 50
+
+
+def test_shifted_surface_gives_its_shift():
+    x = np.linspace(0, 0.5, 26)
+    eta = 0.2 + 0.02 * np.sin(8 * x)
+    m = surface_difference(eta, eta + 0.015, mean_depth=0.2)
+    assert m["rms_over_depth"] == pytest.approx(0.015 / 0.2)
+    assert m["max_abs"] == pytest.approx(0.015)
+
+
+def test_surface_dip_and_peak_before_the_weir():
+    x = np.linspace(0.0, 0.56, 29)
+    dip_peak = 0.6 - 0.05 * np.exp(-(((x - 0.35) / 0.05) ** 2)) + 0.04 * np.exp(-(((x - 0.5) / 0.03) ** 2))
+    assert dips_then_peaks(x, dip_peak, 0.28, 0.56)
+    assert surface_peak(x, dip_peak, 0.28, 0.56)["x"] == pytest.approx(0.5, abs=0.02)
+    falling = 0.6 - 0.1 * x
+    assert not dips_then_peaks(x, falling, 0.28, 0.56)
+
+
+def test_relative_difference():
+    assert relative_difference(0.9, 1.1) == pytest.approx(0.2)
+    assert relative_difference(0.0, 0.0) == 0.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(a=st.floats(-2, 2), b=st.floats(-3, 3), c=st.floats(-3, 3), seed=st.integers(0, 1000))
+def test_interpolation_reproduces_a_linear_field(a, b, c, seed):
+    # Scattered samples (particles) or a lattice (cells): the linear least-squares fit is exact.
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0.0, 0.4, size=(600, 2))
+    nodes = np.array([[0.1, 0.1], [0.2, 0.25], [0.3, 0.15]])
+    f = a + b * pts[:, 0] + c * pts[:, 1]
+    got = interpolate(pts, f, nodes, radius=0.05)
+    assert np.allclose(got, a + b * nodes[:, 0] + c * nodes[:, 1], atol=1e-9)
+    xs = np.arange(0.005, 0.4, 0.01)
+    lattice = np.array(np.meshgrid(xs, xs, indexing="ij")).reshape(2, -1).T
+    got = interpolate(lattice, a + b * lattice[:, 0] + c * lattice[:, 1], nodes, radius=0.03)
+    assert np.allclose(got, a + b * nodes[:, 0] + c * nodes[:, 1], atol=1e-9)
+
+
+def test_nodes_without_water_around_them_are_dry():
+    pts = np.column_stack([np.linspace(0, 0.1, 50), np.zeros(50)])  # samples on a line only
+    got = interpolate(pts, np.ones(50), np.array([[0.05, 0.0], [0.5, 0.5]]), radius=0.03)
+    assert np.isnan(got).all()  # on the line a plane is not determined; far away there are no samples
+
+
+def test_time_mean_and_fluctuation_on_the_grid():
+    grid = Grid(0.0, 0.2, 0.0, 0.2, 0.04)
+    xs = np.arange(0.005, 0.2, 0.01)
+    pts = np.array(np.meshgrid(xs, xs, indexing="ij")).reshape(2, -1).T
+    acc = TimeMeanOnGrid(grid, radius=0.03)
+    for k in range(10):  # u alternates 1 +- 0.5, v = 0: mean (1, 0), RMS fluctuation 0.5
+        u = np.column_stack([np.full(len(pts), 1.0 + (0.5 if k % 2 else -0.5)), np.zeros(len(pts))])
+        acc.add(Snapshot(t=0.1 * k, points=pts, velocity=u, solver="test"))
+    mean = acc.mean()
+    assert np.allclose(mean[np.isfinite(mean[:, 0])], [1.0, 0.0])
+    fl = acc.fluctuation()
+    assert np.allclose(fl[np.isfinite(fl)], 0.5)
+    assert acc.wet_fraction.max() == 1.0
+
+
+def test_uniform_flux_gives_its_discharge(tmp_path):
+    # The interFoam reader: a flux table of constant value Q (m^3/s) gives q = Q / dz over any window.
+    from openfoam_cases._results import cumulative, read_dat
+
+    d = tmp_path / "postProcessing" / "crest" / "0"
+    d.mkdir(parents=True)
+    t = np.cumsum(np.full(400, 0.0025))
+    np.savetxt(d / "surfaceFieldValue.dat", np.column_stack([t, np.full_like(t, 2.5e-4)]), header="Time sum")
+    tc, vc = cumulative(read_dat(tmp_path, "crest"), 1)
+    q = (np.interp(0.9, tc, vc) - np.interp(0.3, tc, vc)) / 0.6 / 0.01
+    assert q == pytest.approx(0.025, rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------------
+# End to end: both solvers on the plunging scene for 1.5 s, then the report.
+
+
+@pytest.fixture(scope="module")
+def compared(tmp_path_factory):
+    if not have_openfoam():
+        pytest.skip("interFoam not installed")
+    from compare import compare_runs
+    from mps import Simulation
+    from mps._fishway import analyse_run
+    from openfoam_cases import build_case
+    from openfoam_cases._run import run_case
+
+    from .conftest import SCENES, scene
+
+    root = tmp_path_factory.mktemp("compare")
+    sets = ["fishway.developed_from=1.0", "fishway.picture_times=[1.2, 1.5]"]
+    s = scene("plunging", "geometry.d0=0.025", "run.end_time=1.5", *sets)
+    Simulation(s, out=root / "mps", log=lambda m: None).run()
+    analyse_run(root / "mps", log=lambda m: None)
+    case = build_case(SCENES / "plunging.toml", 0.01, root / "vof", sets, end_time=1.5)
+    run_case(case, progress=False, log=lambda *a: None)
+    return root, compare_runs(root / "mps", case, root, log=lambda *a: None)
+
+
+@needs_foam
+def test_short_comparison_writes_the_report(compared):
+    root, c = compared
+    for f in ("report.md", "report.html", "comparison.json", "pictures/velocity_side_by_side.png",
+              "pictures/mean_velocity.png", "pictures/surface.png", "pictures/discharge.png"):
+        assert (root / f).exists(), f
+    saved = json.loads((root / "comparison.json").read_text())
+    for name, m in saved["metrics"].items():
+        assert {"value", "tolerance", "pass"} <= set(m), name
+    # Every judged metric is finite: both solvers had water on common nodes and a surface.
+    for name in ("q_relative_difference", "surface_rms_over_mean_depth", "velocity_mean_correlation"):
+        assert math.isfinite(saved["metrics"][name]["value"]), name
+    assert saved["metrics"]["Qt_in_seed_regime_mps"]["seed_regime"] == "plunging"
+    assert "<table>" in (root / "report.html").read_text()
+    assert set(saved["wall_time"]) == {"mps_s", "interFoam_s", "comparison_s"}
+
+
+@needs_foam
+def test_comparison_refuses_runs_of_different_pools(compared, tmp_path):
+    from compare import CompareError, compare_runs
+
+    root, _ = compared
+    other = tmp_path / "other"
+    (other).mkdir()
+    text = (root / "vof" / "scene.toml").read_text().replace("fill_depth = 0.2", "fill_depth = 0.19")
+    (other / "scene.toml").write_text(text)
+    with pytest.raises(CompareError, match="fishway.fill_depth"):
+        compare_runs(root / "mps", other, tmp_path / "out", log=lambda *a: None)
