@@ -66,6 +66,13 @@ class Turbulence:
     needs_neighbours = True
 
     def __init__(self, scene, consts):
+        from ._scene import SceneError
+
+        if scene.effects.turbulence.model != "smagorinsky":
+            raise SceneError(
+                f"effects.turbulence.model: {scene.effects.turbulence.model!r} is a RANS closure that the MPS "
+                "solver does not have (the interFoam reference runs it); MPS takes 'smagorinsky'"
+            )
         self.cs = scene.effects.turbulence.smagorinsky
         self.width = scene.effects.turbulence.filter_width
         self.cs_delta2 = (self.cs * self.width * consts.d0) ** 2

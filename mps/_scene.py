@@ -88,11 +88,18 @@ class ViscosityEffect:
     """Laminar viscosity nu <lap u> (seed eq. (6)) with nu = fluid.kinematic_viscosity."""
 
 
+TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst")
+
+
 @dataclass(frozen=True)
 class TurbulenceEffect:
-    """Sub-particle-scale turbulence (the seed's named future work): Smagorinsky eddy viscosity
-    nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum equation."""
+    """Turbulence: by default the sub-particle-scale Smagorinsky eddy viscosity (the seed's named
+    future work) nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum
+    equation; or a RANS closure that only the interFoam reference has."""
 
+    model: str = "smagorinsky"
+    """'smagorinsky' (both solvers) or 'k_omega_sst' (RANS k-omega SST with wall functions, the
+    engineering-standard closure of interFoam fishway studies; the MPS solver refuses it)."""
     smagorinsky: float = 0.12
     """Cs; about 0.1-0.2 in the literature."""
     filter_width: float = 1.0
@@ -469,6 +476,8 @@ def check_scene(s: Scene) -> None:
     if s.effects.gravity is not None and not all(map(math.isfinite, s.effects.gravity.acceleration)):
         raise SceneError("effects.gravity.acceleration: must be finite")
     tu = s.effects.turbulence
+    if tu is not None and tu.model not in TURBULENCE_MODELS:
+        raise SceneError(f"effects.turbulence.model: {tu.model!r} is not one of {', '.join(TURBULENCE_MODELS)}")
     if tu is not None and not 0.0 < tu.smagorinsky <= 1.0:
         raise SceneError(f"effects.turbulence.smagorinsky: must be in (0, 1], got {tu.smagorinsky}")
     if tu is not None and not tu.filter_width > 0:

@@ -23,6 +23,8 @@ from ._foam import foam_run, require_openfoam
 from ._mesh import CaseError, PoolMesh, initial_alpha, split_gravity
 
 TEMPLATE = Path(__file__).parent / "template"
+CLOSURES = Path(__file__).parent / "closures"
+"""Extra fields of the turbulence closures, copied only when the scene declares one."""
 CASE_INFO = "case.json"
 """What the generator decided (dx, cells, gravity split, sections); read back by run and summary."""
 
@@ -79,8 +81,11 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     tp["water", "nu"] = float(scene.fluid.kinematic_viscosity)
     tp["water", "rho"] = float(scene.fluid.density)
 
-    if scene.effects.turbulence is not None:
-        _write_smagorinsky(case, scene.effects.turbulence, scene.geometry.d0, dx)
+    turb = scene.effects.turbulence
+    if turb is not None and turb.model == "smagorinsky":
+        _write_smagorinsky(case, turb, scene.geometry.d0, dx)
+    elif turb is not None and turb.model == "k_omega_sst":
+        _write_k_omega_sst(case)
 
     opts = FoamFile(case / "system" / "fvOptions")
     coeffs = opts["slopeGravity", "acousticDampingSourceCoeffs"]
@@ -172,32 +177,32 @@ def _write_smagorinsky(case: Path, turb, d0: float, dx: float) -> None:
         "cubeRootVolCoeffs": {"deltaCoeff": turb.filter_width * d0 / dx},
         "SmagorinskyCoeffs": {"Ck": smagorinsky_ck(turb.smagorinsky), "Ce": SMAGORINSKY_CE},
     }
-    (case / "0" / "nut").write_text(NUT_FIELD)
+    _copy_closure(case, "smagorinsky")
 
 
-NUT_FIELD = """FoamFile
-{
-    version     2.0;
-    format      ascii;
-    class       volScalarField;
-    location    "0";
-    object      nut;
-}
+def _copy_closure(case: Path, model: str) -> None:
+    """The closure's extra fields (plain case files in openfoam_cases/closures/<model>/0)."""
+    for f in (CLOSURES / model / "0").iterdir():
+        shutil.copyfile(f, case / "0" / f.name)
 
-// The Smagorinsky eddy viscosity, computed from the resolved strain each step (LES, no wall function).
-dimensions      [0 2 -1 0 0 0 0];
 
-internalField   uniform 0;
-
-boundaryField
-{
-    walls           { type zeroGradient; }
-    atmosphere      { type zeroGradient; }
-    upstream        { type cyclic; }
-    downstream      { type cyclic; }
-    frontAndBack    { type empty; }
-}
-"""
+def _write_k_omega_sst(case: Path) -> None:
+    """RANS k-omega SST with wall functions (stock v1912): turbulenceProperties, the k, omega and nut
+    fields, their schemes and solvers; the momentum predictor is on (k and omega need it to
+    converge in the PISO loop of a periodic pool, as measured)."""
+    tp = FoamFile(case / "constant" / "turbulenceProperties")
+    tp["simulationType"] = "RAS"
+    tp["RAS"] = {"RASModel": "kOmegaSST", "turbulence": True, "printCoeffs": True}
+    _copy_closure(case, "k_omega_sst")
+    sch = FoamFile(case / "system" / "fvSchemes")
+    for term in ("div(phi,k)", "div(phi,omega)", "div(rhoPhi,k)", "div(rhoPhi,omega)"):
+        sch["divSchemes", term] = ("Gauss", "upwind")
+    sch["wallDist"] = {"method": "meshWave"}
+    sol = FoamFile(case / "system" / "fvSolution")
+    for name in ("k", "omega", "kFinal", "omegaFinal"):  # the PISO loop's final pass reads *Final
+        sol["solvers", name] = {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-8,
+                                "relTol": 0}
+    sol["PIMPLE", "momentumPredictor"] = True
 
 
 def cell_centres(case: Path) -> np.ndarray:

@@ -237,3 +237,26 @@ def test_turbulence_is_modelled_only_when_the_scene_declares_it(tmp_path):
     # The same physical filter width as MPS: 3.1 d0 with d0 = dx = 0.01 m.
     assert tp["LES", "cubeRootVolCoeffs", "deltaCoeff"] == pytest.approx(3.1)
     assert (les / "0" / "nut").exists()
+
+
+@needs_foam
+def test_k_omega_sst_closure_is_written_and_runs(tmp_path):
+    from foamlib import FoamFile
+
+    from openfoam_cases._run import run_case
+
+    case = _short_case(tmp_path, "ras", 1.0, 0.5, 'effects.turbulence={model="k_omega_sst"}')
+    tp = FoamFile(case / "constant" / "turbulenceProperties")
+    assert tp["simulationType"] == "RAS" and tp["RAS", "RASModel"] == "kOmegaSST"
+    assert all((case / "0" / f).exists() for f in ("k", "omega", "nut"))
+    s = run_case(case, progress=False, log=lambda *a: None)
+    assert s["q_crest"] > 0.005 and abs(s["water_area_change"]) < 1e-4
+
+
+def test_mps_refuses_a_closure_it_does_not_have():
+    from mps import SceneError, Simulation
+
+    with pytest.raises(SceneError, match="effects.turbulence.model"):
+        Simulation(scene("plunging", 'effects.turbulence={model="k_omega_sst"}'))
+    with pytest.raises(SceneError, match="effects.turbulence.model"):
+        scene("plunging", 'effects.turbulence={model="k_epsilon"}')
