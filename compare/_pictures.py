@@ -52,10 +52,11 @@ def mean_fields(grid, means: dict, fw, path: Path, title: str) -> None:
     for ax, (name, u) in zip(axes[:2], ((na, ua), (nb, ub)), strict=True):
         sp = np.hypot(*u.T).reshape(shape)
         pc = ax.pcolormesh(X, Y, sp, cmap="viridis", vmin=0, vmax=vmax, shading="nearest")
+        # An arrow 1.5 grid spacings long is the 98th-percentile speed.
         ax.quiver(X, Y, u[:, 0].reshape(shape), u[:, 1].reshape(shape), angles="xy", scale_units="xy",
-                  scale=20.0, width=0.002)
+                  scale=vmax / (1.5 * grid.h), width=0.002)
         _frame(ax, fw, top)
-        ax.set_title(f"{name}: time-mean velocity", fontsize=9)
+        ax.set_title(f"{name}: time-mean velocity (arrow {1.5 * grid.h:g} m = {vmax:.2g} m/s)", fontsize=9)
     fig.colorbar(pc, ax=axes[:2], label="speed (m/s)", shrink=0.8)
     pc = axes[2].pcolormesh(X, Y, diff, cmap="magma", vmin=0, vmax=vmax, shading="nearest")
     _frame(axes[2], fw, top)

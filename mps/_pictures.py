@@ -121,13 +121,18 @@ def mean_field(field, result: dict, fw, path: Path, title: str) -> None:
     fig, ax = plt.subplots(figsize=(6.5, 4.0))
     lim = np.nanpercentile(np.abs(om), 95) if np.isfinite(om).any() else 1.0
     pc = ax.pcolormesh(X, Y, om, cmap="RdBu_r", vmin=-lim, vmax=lim, shading="nearest")
-    ax.quiver(X, Y, U, V, angles="xy", scale_units="xy", scale=20.0, width=0.002)
+    sp = np.hypot(U, V)
+    vref = float(np.nanpercentile(sp, 98)) if np.isfinite(sp).any() else 1.0
+    h = xc[1] - xc[0] if len(xc) > 1 else 1.0
+    # An arrow 1.5 cells long is the 98th-percentile speed, whatever the regime's speeds.
+    ax.quiver(X, Y, U, V, angles="xy", scale_units="xy", scale=(vref or 1.0) / (1.5 * h), width=0.002)
     _weirs(ax, fw)
     ax.axvline(result["x_impact"], color="k", ls="--", lw=0.8)
     fig.colorbar(pc, ax=ax, label="vorticity (1/s), < 0 clockwise")
     ax.set_aspect("equal")
     ax.set_xlim(-fw.weir_thickness - 0.01, fw.pool_length + 0.05)
-    ax.set_title(f"{title}: time-mean velocity ({result['regime']}, R = {result['R']:.2f})", fontsize=9)
+    ax.set_title(f"{title}: time-mean velocity ({result['regime']}, R = {result['R']:.2f}; "
+                 f"arrow {1.5 * h:g} m = {vref:.2g} m/s)", fontsize=9)
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
