@@ -12,12 +12,16 @@ makes their means agree over a developed period).  The seed's own estimate, the 
 velocity over the weir times the depth there, is written too (``q_crest_velocity``).
 
 Regime index (seed eq. (18), Rajaratnam & Katopodis 1988): Qt = q / (S Lp^1.5 sqrt(g)), plunging
-below 0.25.  The regime the flow shows is decided from the time-mean velocity field, not from Qt:
-    R = (90th percentile of the time-mean speed in the floor layer y < P/4 of the pool)
+below 0.25.  The regime the flow shows is decided from the time-mean velocity field, not from Qt,
+by the direction of the flow along the floor:
+    R = (mean time-mean streamwise velocity u over the floor layer y < P/4 of the pool)
         / (time-mean streamwise velocity over the crest);
-plunging when R >= 0.5 (the jet from the upstream crest dives to the floor and runs along it with
-a speed of the order of the crest velocity), streaming when R < 0.5 (the fast flow skims along the
-surface and the floor layer is slow).
+plunging when R > 0: the jet from the upstream crest dives to the floor and runs downstream along
+it, the counter-clockwise pool circulation (flow in +x) by which the seed (after Clay) defines
+plunging flow; streaming when R <= 0: the fast flow stays at the surface and drives an eddy whose
+return current runs upstream along the floor.  (A first criterion used the floor-layer speed, not
+its sign; it called a surface jet over a fast eddy 'plunging' and a k-omega SST plunging pool
+'streaming', measured; the direction tells them apart in every run, README "Fishway".)
 """
 
 from __future__ import annotations
@@ -35,8 +39,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from ._scene import Scene
     from ._simulation import Simulation
 
-REGIME_THRESHOLD = 0.5
-"""R at and above which the flow is classified plunging (see module docstring)."""
+REGIME_THRESHOLD = 0.0
+"""R above which the flow is classified plunging: the floor flow runs downstream (module docstring)."""
 QT_PLUNGING_LIMIT = 0.25
 """Rajaratnam & Katopodis (1988): plunging flow for Qt < 0.25 (seed eq. (18))."""
 
@@ -233,8 +237,9 @@ def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray,
     pool = (X < L - tw) & (X > 0)
     floor_layer = pool & (Y > 0) & (Y < 0.25 * P) & np.isfinite(speed)
     floor_speed = float(np.percentile(speed[floor_layer], 90)) if floor_layer.any() else 0.0
-    ratio = floor_speed / u_crest_mean if u_crest_mean > 0 else math.inf
-    regime = "plunging" if ratio >= REGIME_THRESHOLD else "streaming"
+    floor_u = float(U[floor_layer].mean()) if floor_layer.any() else 0.0
+    ratio = floor_u / u_crest_mean if u_crest_mean > 0 else math.nan
+    regime = "plunging" if ratio > REGIME_THRESHOLD else "streaming"
 
     # Nappe impact: where the time-mean flow is most strongly downward just above the floor.
     band = pool & (Y > 0.1 * P) & (Y < 0.4 * P) & np.isfinite(V)
@@ -261,9 +266,12 @@ def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray,
     return {
         "regime": regime,
         "regime_criterion": (
-            f"R = P90 time-mean speed in y < P/4 / time-mean crest velocity; plunging if R >= {REGIME_THRESHOLD}"
+            "R = mean time-mean u in the floor layer y < P/4 / time-mean crest velocity; "
+            f"plunging if R > {REGIME_THRESHOLD:g} (the floor flow runs downstream)"
         ),
+        "floor_u_mean": floor_u,
         "floor_speed_p90": floor_speed,
+        "floor_speed_ratio": floor_speed / u_crest_mean if u_crest_mean > 0 else math.nan,
         "R": ratio,
         "x_impact": x_impact,
         "impact_downward_speed": impact_speed,

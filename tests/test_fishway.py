@@ -107,7 +107,15 @@ def _uniform_snapshots(fw, d0, u_surface, u_floor, times):
     return [Snapshot(t, pos, vel, np.full(len(pos), 10.0)) for t in times]
 
 
-@pytest.mark.parametrize("u_floor, regime", [(0.05, "streaming"), (0.9, "plunging")])
+@pytest.mark.parametrize(
+    "u_floor, regime",
+    [
+        (-0.3, "streaming"),  # a surface jet's eddy returns upstream along the floor
+        (-0.9, "streaming"),  # fast, but upstream: still the return current of a surface-driven eddy
+        (0.3, "plunging"),    # the floor flow runs downstream, as after a diving jet
+        (0.9, "plunging"),
+    ],
+)
 def test_regime_criterion_reads_the_velocity_field(u_floor, regime):
     s = scene("plunging")
     fw, d0 = s.fishway, s.geometry.d0
@@ -117,7 +125,7 @@ def test_regime_criterion_reads_the_velocity_field(u_floor, regime):
              "u_crest": 1.0} for k, t in enumerate(times)]
     out = analyse(s, rows, snaps, n0=6.0)
     assert out["regime"] == regime
-    assert (out["R"] >= REGIME_THRESHOLD) == (regime == "plunging")
+    assert (out["R"] > REGIME_THRESHOLD) == (regime == "plunging")
     # 100 particles of d0^2 every 0.1 s: q = 0.1 m^2/s exactly, on both sections.
     assert out["q_crest"] == pytest.approx(100 * d0 * d0 / 0.1)
     assert out["q_mid_pool"] == pytest.approx(out["q_crest"])
