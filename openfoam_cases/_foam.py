@@ -39,6 +39,18 @@ def require_openfoam() -> None:
         raise FoamError(INSTALL_HINT)
 
 
+def time_dirs(root: Path) -> list[tuple[float, Path]]:
+    """The time folders of a case (or of one processor folder), (time, path) sorted by time."""
+    out = []
+    for p in root.iterdir() if root.is_dir() else ():
+        if p.is_dir():
+            try:
+                out.append((float(p.name), p))
+            except ValueError:
+                pass
+    return sorted(out)
+
+
 def log_tail(path: Path, lines: int = 25) -> str:
     try:
         text = path.read_text(errors="replace").splitlines()

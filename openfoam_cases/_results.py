@@ -34,7 +34,7 @@ from mps._output import write_csv, write_json
 from mps._scene import load_scene
 
 from ._build import cell_centres, read_case_info
-from ._foam import FoamError
+from ._foam import FoamError, time_dirs
 
 SUMMARY = "summary.json"
 SERIES = "series.csv"
@@ -98,10 +98,9 @@ def surface_profile(points: np.ndarray, bins: np.ndarray) -> np.ndarray:
 def water_snapshots(case: Path, t_min: float):
     """Snapshot-like states of the water cells (alpha >= 0.5) at the written times >= t_min."""
     centres = cell_centres(case)
-    for t in sorted(float(p.name) for p in case.iterdir() if _is_time(p)):
+    for t, d in time_dirs(case):
         if t < t_min - 1e-9:
             continue
-        d = case / _time_name(case, t)
         alpha = np.asarray(FoamFieldFile(d / "alpha.water").internal_field, float)
         u = np.asarray(FoamFieldFile(d / "U").internal_field, float)
         if alpha.ndim == 0:
@@ -110,23 +109,6 @@ def water_snapshots(case: Path, t_min: float):
             u = np.tile(u, (len(centres), 1))
         wet = alpha >= 0.5
         yield t, Snapshot(t=t, pos=centres[wet], vel=u[wet, :2], n=np.ones(int(wet.sum())))
-
-
-def _is_time(p: Path) -> bool:
-    if not p.is_dir():
-        return False
-    try:
-        float(p.name)
-    except ValueError:
-        return False
-    return True
-
-
-def _time_name(case: Path, t: float) -> str:
-    for p in case.iterdir():
-        if _is_time(p) and abs(float(p.name) - t) < 1e-9:
-            return p.name
-    raise FileNotFoundError(t)
 
 
 def summarise(case: str | Path, log=print) -> dict:

@@ -22,7 +22,7 @@ from foamlib import FoamFile
 from mps._output import atomic_write
 
 from ._build import CASE_INFO, read_case_info
-from ._foam import FoamError, foam_env, foam_run, log_tail, mpirun_prefix, require_openfoam
+from ._foam import FoamError, foam_env, foam_run, log_tail, mpirun_prefix, require_openfoam, time_dirs
 from ._mesh import CaseError
 
 CHECKPOINT_INTERVAL = 1.0
@@ -37,22 +37,11 @@ COLLAPSED_STEPS = 50
 _COURANT = re.compile(r"^Courant Number mean: \S+ max: (\S+)")
 
 
-def _time_dirs(root: Path) -> list[float]:
-    out = []
-    for p in root.iterdir() if root.is_dir() else ():
-        if p.is_dir():
-            try:
-                out.append(float(p.name))
-            except ValueError:
-                pass
-    return sorted(out)
-
-
 def latest_time(case: Path) -> float:
     """The latest time a run can resume from (processor0's in a decomposed case)."""
     proc = case / "processor0"
-    times = _time_dirs(proc if proc.is_dir() else case)
-    return times[-1] if times else 0.0
+    times = time_dirs(proc if proc.is_dir() else case)
+    return times[-1][0] if times else 0.0
 
 
 def stages(info: dict) -> list[tuple[float, float]]:
@@ -78,20 +67,12 @@ def _restore_uref(case: Path) -> None:
     (in every processor folder of a decomposed case)."""
     roots = sorted(case.glob("processor*")) or [case]
     for root in roots:
-        times = _time_dirs(root)
-        if not times or times[-1] == 0.0:
+        times = time_dirs(root)
+        if not times or times[-1][0] == 0.0:
             continue
-        latest = next(p for p in root.iterdir() if p.is_dir() and _is_float(p.name) and float(p.name) == times[-1])
+        latest = times[-1][1]
         if not (latest / "URef").exists():
             shutil.copyfile(root / "0" / "URef", latest / "URef")
-
-
-def _is_float(s: str) -> bool:
-    try:
-        float(s)
-    except ValueError:
-        return False
-    return True
 
 
 def _update_info(case: Path, **changes) -> dict:
