@@ -9,6 +9,9 @@ STAMP := $(VENV)/.installed
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
 VOF_NP ?= 1
+# One extra scene override for the interFoam case only, e.g. VOF_SET='effects.turbulence={model="k_omega_sst"}'
+# (the mesh-converged RANS reference; the report then says the closures differ).
+VOF_SET ?=
 
 $(STAMP): requirements.txt
 	$(PYTHON) -m venv $(VENV)
@@ -57,7 +60,8 @@ fishway:
 	  echo "resuming the interrupted interFoam run in results/$(CASE)/vof.new"; \
 	else \
 	  rm -rf results/$(CASE)/vof.new; \
-	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --out results/$(CASE)/vof.new; \
+	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --out results/$(CASE)/vof.new \
+	    $(if $(VOF_SET),--set '$(VOF_SET)'); \
 	fi
 	$(PY) -m openfoam_cases run results/$(CASE)/vof.new --np $(VOF_NP)
 	rm -rf results/$(CASE)/vof.prev; if [ -d results/$(CASE)/vof ]; then mv results/$(CASE)/vof results/$(CASE)/vof.prev; fi

@@ -92,6 +92,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "mps": json.loads(_need(mps_dir / "fishway.json", "run `python -m mps analyse` on it").read_text()),
         "interFoam": json.loads(_need(vof_dir / "summary.json", "run `python -m openfoam_cases run`").read_text()),
     }
+    closure = {"mps": _closure(scene), "interFoam": _closure(vof_scene)}
     mps_summary = json.loads(_need(mps_dir / "summary.json", "the MPS run's summary").read_text())
     series = {"mps": _series(mps_dir / "series.csv"), "interFoam": _series(_need(vof_dir / "series.csv", "series"))}
     d0 = scene.geometry.d0
@@ -184,6 +185,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "grid": {"h": grid.h, "interpolation": f"linear least squares within r = {radius:g} m, weights 1 - d/r",
                  "min_wet_fraction": 0.5},
         "developed_period_s": {n: r["developed_period_s"] for n, r in results.items()},
+        "turbulence_closure": closure,
         "resolution": {"mps_d0": d0, "interFoam_dx": results["interFoam"].get("dx"),
                        "mps_particles": mps_summary.get("particles", {}).get("fluid"),
                        "interFoam_cells": results["interFoam"].get("cells")},
@@ -200,6 +202,15 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         + (f"{len(failed)} metric(s) outside tolerance: {', '.join(failed)}" if failed
            else "every metric within tolerance"))
     return comparison
+
+
+def _closure(scene) -> str:
+    t = scene.effects.turbulence
+    if t is None:
+        return "laminar"
+    if t.model == "smagorinsky":
+        return f"Smagorinsky (Cs {t.smagorinsky:g}, Delta {t.filter_width:g} d0)"
+    return t.model
 
 
 def _on_stations(x_from: np.ndarray, eta: np.ndarray, x_to: np.ndarray) -> np.ndarray:
@@ -232,7 +243,10 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
         f"`{c['interFoam_case']}` (dx = {res['interFoam_dx']} m, {res['interFoam_cells']} cells), both from the "
         f"scene's `[fishway]` table, both from rest; measured over the developed period "
         f"{c['developed_period_s']['mps'][0]:g}-{c['developed_period_s']['mps'][1]:g} s.  Seed regime: "
-        f"{c['seed_regime'] or 'none stated'}.",
+        f"{c['seed_regime'] or 'none stated'}.  Turbulence: MPS {c['turbulence_closure']['mps']}, interFoam "
+        f"{c['turbulence_closure']['interFoam']}"
+        + (" (different closures: the two solve different equations)."
+           if c["turbulence_closure"]["mps"] != c["turbulence_closure"]["interFoam"] else "."),
         "",
         "## Metrics",
         "",

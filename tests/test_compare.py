@@ -163,6 +163,8 @@ def test_short_comparison_writes_the_report(compared):
     assert saved["metrics"]["Qt_in_seed_regime_mps"]["seed_regime"] == "plunging"
     assert "<table>" in (root / "report.html").read_text()
     assert set(saved["wall_time"]) == {"mps_s", "interFoam_s", "comparison_s"}
+    assert saved["turbulence_closure"] == {"mps": "laminar", "interFoam": "laminar"}
+    assert "Turbulence: MPS laminar, interFoam laminar." in (root / "report.md").read_text()
 
 
 @needs_foam
