@@ -156,8 +156,9 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
                                                    rule=r["regime_criterion"])
         metrics[f"surface_peak_near_weir_{n}"] = _metric(peaks[n]["x"], height=peaks[n]["height"], unit="m")
         if seed == "streaming":
+            shape_ok = bool(dips_then_peaks(x, eta[n], *near_weir))
             metrics[f"surface_dips_then_peaks_{n}"] = _metric(
-                bool(dips_then_peaks(x, eta[n], *near_weir)), passed=bool(dips_then_peaks(x, eta[n], *near_weir)),
+                shape_ok, passed=shape_ok,
                 rule="a minimum in the downstream half of the pool followed by a higher maximum before the weir")
 
     wall = {

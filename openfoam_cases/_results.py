@@ -143,7 +143,8 @@ def summarise(case: str | Path, log=print) -> dict:
     t_out = np.round(np.arange(0.0, t_end + 1e-9, dt_out), 9)
     c_out = np.interp(t_out, tc, vc) / dz
     m_out = np.interp(t_out, tm, vm) / dz
-    surf = {round(t, 6): pts for t, pts in surface_points(case)}
+    iso_lines = surface_points(case)  # read once: the series' mid-pool level and the mean profile
+    surf = {round(t, 6): pts for t, pts in iso_lines}
     x_mid = info["x_mid_pool"]
     rows = []
     for k, t in enumerate(t_out):
@@ -189,7 +190,7 @@ def summarise(case: str | Path, log=print) -> dict:
         raise FoamError(f"{case}: no written fields in the developed period (t >= {ta:g} s)")
     bins = np.arange(0.0, L + 1e-9, 2 * d0)
     xb = 0.5 * (bins[1:] + bins[:-1])
-    prof = np.array([surface_profile(p, bins) for t, p in surface_points(case) if t >= ta - 1e-9])
+    prof = np.array([surface_profile(p, bins) for t, p in iso_lines if t >= ta - 1e-9])
     with warnings.catch_warnings():  # a bin dry in every snapshot has no mean: NaN
         warnings.simplefilter("ignore", RuntimeWarning)
         eta_mean = np.nanmean(prof, axis=0)
