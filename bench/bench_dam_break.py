@@ -27,8 +27,11 @@ from mps import Simulation, load_scene  # noqa: E402
 A = 0.146  # m, column width in scenes/dam_break.toml
 
 
-def bench_level(across: int, steps: int) -> dict:
-    s = load_scene(ROOT / "scenes" / "dam_break.toml", [f"geometry.d0={A / across!r}", "run.frames=false"])
+def bench_level(across: int, steps: int, solver: str | None = None) -> dict:
+    sets = [f"geometry.d0={A / across!r}", "run.frames=false"]
+    if solver:
+        sets.append(f"numerics.pressure.solver={solver!r}")
+    s = load_scene(ROOT / "scenes" / "dam_break.toml", sets)
     sim = Simulation(s)
     sim.step(sim.nominal_dt())  # warm-up: compile (or load the numba cache) outside the timing
     sim.timers.clear()
@@ -67,6 +70,14 @@ def bench_level(across: int, steps: int) -> dict:
     }
 
 
+def _write(out: Path, data: dict) -> None:
+    """Atomic write of the results file."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    tmp.replace(out)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "bench" / "results.json"))
@@ -74,11 +85,14 @@ def main(argv=None) -> int:
                     help="particles across the column width a")
     ap.add_argument("--steps", type=int, default=None,
                     help="steps per level (default: 300 below 1k particles, fewer as levels grow)")
+    ap.add_argument("--solver", default=None,
+                    help="a registered pressure solver other than the scene's: written under "
+                         "mps_dam_break_solvers.<name>, the main figures are left as they are")
     args = ap.parse_args(argv)
     rows = []
     for n in args.levels:
         steps = args.steps or (300 if n <= 16 else 150 if n <= 50 else 60 if n <= 100 else 20)
-        r = bench_level(n, steps)
+        r = bench_level(n, steps, args.solver)
         rows.append(r)
         print(f"{r['solved_particles']:7d} particles  {r['ms_per_step']:8.2f} ms/step  "
               f"{r['particle_steps_per_second'] / 1e3:7.0f} k particle-steps/s  "
@@ -88,6 +102,13 @@ def main(argv=None) -> int:
     cost = [r["ns_per_particle_step"] for r in rows]
     out = Path(args.out)
     existing = json.loads(out.read_text()) if out.exists() else {}
+    if args.solver:
+        existing.setdefault("mps_dam_break_solvers", {})[args.solver] = {
+            "what": "as mps_dam_break, with this pressure solver", "levels": rows,
+            "numba_threads": numba.get_num_threads()}
+        _write(out, existing)
+        print(f"written {out} (mps_dam_break_solvers.{args.solver})")
+        return 0
     existing["mps_dam_break"] = {
         "what": "first steps of the MPS dam break from rest, per resolution; see bench/bench_dam_break.py",
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
@@ -101,10 +122,7 @@ def main(argv=None) -> int:
             "cost_growth_1e3_to_1e5_below": 1.5,
         },
     }
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(existing, indent=2) + "\n")
-    tmp.replace(out)
+    _write(out, existing)
     print(f"cost per particle-step grows {existing['mps_dam_break']['cost_growth_smallest_to_largest']:.2f}x "
           f"from {rows[0]['solved_particles']} to {rows[-1]['solved_particles']} particles; written {out}")
     return 0

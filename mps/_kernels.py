@@ -679,82 +679,122 @@ def lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, b, wo
         x[i] = work[perm_c[i]]
 
 
-@njit(cache=True)
-def _two_level_precondition(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
-                            perm_r, perm_c, z):
-    rc[:] = 0.0
+@njit(cache=True, parallel=True)
+def _smooth(indptr, indices, data, r, z, inv_diag, omega, first):
+    """One damped-Jacobi sweep on A z = r in place: z += omega D^-1 (r - A z) (z = 0 when ``first``)."""
     n = r.shape[0]
-    for i in range(n):
+    if first:
+        for i in prange(n):
+            z[i] = omega * inv_diag[i] * r[i]
+        return
+    t = np.empty(n)
+    for row in prange(n):
+        s = 0.0
+        for q in range(indptr[row], indptr[row + 1]):
+            s += data[q] * z[indices[q]]
+        t[row] = r[row] - s
+    for i in prange(n):
+        z[i] += omega * inv_diag[i] * t[i]
+
+
+@njit(cache=True, parallel=True)
+def _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx,
+                    u_val, perm_r, perm_c, z, z_is_zero):
+    """z += P A_c^-1 P^T (r - A z): the exact coarse correction of the current residual."""
+    n = r.shape[0]
+    t = np.empty(n)
+    if z_is_zero:
+        t[:] = r
+    else:
+        for row in prange(n):
+            s = 0.0
+            for q in range(indptr[row], indptr[row + 1]):
+                s += data[q] * z[indices[q]]
+            t[row] = r[row] - s
+    rc[:] = 0.0
+    for i in range(n):  # scatter onto the aggregates: sequential (a race otherwise)
         if agg[i] >= 0:
-            rc[agg[i]] += r[i]
+            rc[agg[i]] += t[i]
+    lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+    for i in prange(n):
+        if agg[i] >= 0:
+            z[i] += zc[agg[i]]
+
+
+@njit(cache=True)
+def _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr, l_idx,
+                            l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z):
+    """z = M^-1 r.  omega = 0: the additive cycle M^-1 = D^-1 + P B P^T (B = A_c^-1 from the LU
+    factors).  omega > 0: the symmetric cycle, Jacobi pre-sweep, exact coarse correction, Jacobi
+    post-sweep.  M^-1 = W(2W^-1 - A)W + (I - WA) P B P^T (I - AW) with W = omega D^-1: SPD for
+    any SPD coarse inverse B (a stale one included) when 2W^-1 - A is, i.e. omega < 2 / lambda_max(D^-1 A);
+    the PPE matrix is weakly diagonally dominant (lambda_max <= 2), so omega < 1 suffices."""
+    if omega == 0.0:
+        z[:] = 0.0
+        if rc.shape[0] > 0:
+            _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx,
+                            u_val, perm_r, perm_c, z, True)
+        for i in range(r.shape[0]):
+            z[i] += inv_diag[i] * r[i]
+        return
+    _smooth(indptr, indices, data, r, z, inv_diag, omega, True)
     if rc.shape[0] > 0:
-        lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
-    for i in range(n):
-        v = inv_diag[i] * r[i]
-        if agg[i] >= 0:
-            v += zc[agg[i]]
-        z[i] = v
+        _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx,
+                        u_val, perm_r, perm_c, z, False)
+    _smooth(indptr, indices, data, r, z, inv_diag, omega, False)
 
 
 @njit(cache=True)
 def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_idx, l_val, u_ptr, u_idx,
-                  u_val, perm_r, perm_c, rtol, max_iterations):
-    """CG on A x = b (in place on x) with M^-1 = D^-1 + P A_c^-1 P^T; returns the iterations."""
+                  u_val, perm_r, perm_c, omega, rtol, max_iterations):
+    """CG on A x = b (in place on x) preconditioned by ``_two_level_precondition`` (additive cycle
+    for omega = 0, symmetric smoothed cycle for 0 < omega < 1); returns the iterations.
+    Stops when ||b - A x|| <= rtol ||b|| (recurrence residual)."""
     n = b.shape[0]
-    nb2 = 0.0
-    for i in range(n):
-        nb2 += b[i] * b[i]
+    nb2 = dot(b, b)
     if nb2 == 0.0:
         x[:] = 0.0
         return 0
-    r = np.empty(n)
-    for row in range(n):
-        s = 0.0
-        for q in range(indptr[row], indptr[row + 1]):
-            s += data[q] * x[indices[q]]
-        r[row] = b[row] - s
+    ap = np.empty(n)
+    csr_matvec(indptr, indices, data, x, ap)
+    r = b - ap
     rc = np.empty(n_agg)
     zc = np.empty(n_agg)
     work = np.empty(n_agg)
     z = np.empty(n)
-    _two_level_precondition(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
-                            perm_r, perm_c, z)
+    _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr, l_idx,
+                            l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
     p = z.copy()
-    ap = np.empty(n)
-    rz = 0.0
-    rr = 0.0
-    for i in range(n):
-        rz += r[i] * z[i]
-        rr += r[i] * r[i]
+    rz = dot(r, z)
+    rr = dot(r, r)
     tol2 = rtol * rtol * nb2
     it = 0
     while rr > tol2 and it < max_iterations:
-        pap = 0.0
-        for row in range(n):
-            s = 0.0
-            for q in range(indptr[row], indptr[row + 1]):
-                s += data[q] * p[indices[q]]
-            ap[row] = s
-            pap += p[row] * s
+        csr_matvec(indptr, indices, data, p, ap)
+        pap = dot(p, ap)
         if pap <= 0.0:
             break
         alpha = rz / pap
-        rr = 0.0
-        for i in range(n):
-            x[i] += alpha * p[i]
-            r[i] -= alpha * ap[i]
-            rr += r[i] * r[i]
-        _two_level_precondition(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
-                                perm_r, perm_c, z)
-        rz_new = 0.0
-        for i in range(n):
-            rz_new += r[i] * z[i]
-        beta = rz_new / rz
-        for i in range(n):
-            p[i] = z[i] + beta * p[i]
+        rr = _cg_step(x, r, p, ap, alpha)
+        _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr,
+                                l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
+        rz_new = dot(r, z)
+        cg_direction(p, z, rz_new / rz)
         rz = rz_new
         it += 1
     return it
+
+
+@njit(cache=True, parallel=True)
+def _cg_step(x, r, p, ap, alpha):
+    """x += alpha p; r -= alpha Ap; returns r.r."""
+    rr = 0.0
+    for i in prange(x.shape[0]):
+        x[i] += alpha * p[i]
+        ri = r[i] - alpha * ap[i]
+        r[i] = ri
+        rr += ri * ri
+    return rr
 
 
 @njit(cache=True)

@@ -154,17 +154,21 @@ if pyamg is not None:
 
 @register("pcg_two_level")
 class TwoLevelCG(ReusedSetup):
-    """CG with an additive two-level preconditioner M^-1 = D^-1 + P A_c^-1 P^T.
+    """CG with the additive two-level preconditioner M^-1 = D^-1 + P A_c^-1 P^T.
 
     P aggregates the unknowns by position into square cells of ``cells`` x ``cells`` particle
-    spacings (piecewise constant); A_c = P^T A P (symmetric positive definite) is factorised
-    (SuperLU) and reused over steps while the particles keep their aggregates (``ReusedSetup``);
-    the iteration, coarse triangular solves included, is one numba call (``K.pcg_two_level``).
-    The coarse correction removes the smooth error that Jacobi-CG needs O(sqrt N) iterations for.
-    Without positions it falls back to Jacobi-CG.
+    spacings (piecewise constant); A_c = P^T A P (symmetric positive definite) is factorised by
+    SuperLU in a symmetric minimum-degree ordering (far less fill than the default COLAMD) and
+    reused over steps while the particles keep their aggregates (``ReusedSetup``; M stays SPD
+    with a stale A_c, so CG stays exact).  The coarse correction removes the smooth error that
+    Jacobi-CG needs O(sqrt N) iterations for; with 4 d0 aggregates the coarse factor stays small
+    enough that its cost per unknown hardly grows with N (``make bench``).  The whole iteration,
+    coarse triangular solves included, is one numba call (``K.pcg_two_level``).  Without
+    positions it falls back to Jacobi-CG.
     """
 
-    cells = 2
+    cells = 4
+    omega = 0.0  # 0: additive cycle (one matrix product per iteration)
 
     def _setup(self, a, pos, d0, unknown):
         key = np.floor(pos / (self.cells * d0)).astype(np.int64)
@@ -176,7 +180,9 @@ class TwoLevelCG(ReusedSetup):
         if self.n_agg:
             rows = np.nonzero(unknown)[0]
             pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], self.n_agg))
-            lu = spla.splu((pmat.T @ a @ pmat).tocsc())
+            # SPD: symmetric ordering, no pivoting (far less fill than the default COLAMD).
+            lu = spla.splu((pmat.T @ a @ pmat).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                           diag_pivot_thresh=0.0, options={"SymmetricMode": True})
             lo, up = lu.L.tocsc(), lu.U.tocsc()
             lo.sort_indices()
             up.sort_indices()
@@ -201,8 +207,20 @@ class TwoLevelCG(ReusedSetup):
             self._setup(_matrix(indptr, indices, data), pos, d0, unknown)
         agg = np.where(unknown, self.agg, -1)  # rows gone off the system leave the coarse space
         it = K.pcg_two_level(indptr, indices, data, b, x, 1.0 / diag, agg, self.n_agg, *self.factors,
-                             rtol, max_iterations)
+                             self.omega, rtol, max_iterations)
         return self.record(it, fresh)
+
+
+@register("pcg_two_level_smoothed")
+class SmoothedTwoLevelCG(TwoLevelCG):
+    """CG preconditioned by the symmetric two-level cycle: a damped-Jacobi sweep (omega = 2/3), the
+    exact coarse correction of the remaining residual, a second sweep (``K._two_level_precondition``;
+    SPD for omega < 1 with any SPD coarse inverse).  About half the iterations of ``pcg_two_level``
+    on 3 d0 aggregates, but three matrix products per iteration: faster where the matrix sits in
+    cache, slower where it streams from memory (``make bench`` measures both)."""
+
+    cells = 3
+    omega = 2.0 / 3.0
 
 
 def make_solver(name: str):

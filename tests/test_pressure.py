@@ -57,18 +57,20 @@ def test_unconverged_solve_is_reported(name):
     assert not res.converged and res.residual > 1e-11
 
 
-def test_two_level_iterations_do_not_grow_with_size():
+@pytest.mark.parametrize("name", ["pcg_two_level", "pcg_two_level_smoothed"])
+def test_two_level_iterations_do_not_grow_with_size(name):
     # A smooth source (uniform compression) is Jacobi-CG's hard case: its iterations grow like
     # sqrt(N) (here n = sqrt N), while the coarse correction keeps the two-level count near constant.
     counts = {}
-    for n in (24, 72):
+    for n in (24, 120):
         (indptr, indices, data, b), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few interior surface flags
-        for name in ("pcg_jacobi", "pcg_two_level"):
+        for solver in ("pcg_jacobi", name):
             x = np.zeros_like(b)
-            r = solve_pressure(name, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
+            r = solve_pressure(solver, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
             assert r.converged
-            counts[name, n] = r.iterations
-    # Tripling n: Jacobi at least doubles (ideal: x3); two-level grows by less than half.
-    assert counts["pcg_jacobi", 72] >= 2 * counts["pcg_jacobi", 24], counts
-    assert counts["pcg_two_level", 72] <= 1.5 * counts["pcg_two_level", 24], counts
-    assert counts["pcg_two_level", 72] < counts["pcg_jacobi", 72] / 3, counts
+            counts[solver, n] = r.iterations
+    # n x5: Jacobi at least triples (ideal: x5, measured 28 -> 121); two-level grows by less than
+    # half (measured 20 -> 27 additive, 9 -> 11 smoothed) and needs under a third of Jacobi's.
+    assert counts["pcg_jacobi", 120] >= 3 * counts["pcg_jacobi", 24], counts
+    assert counts[name, 120] <= 1.5 * counts[name, 24], counts
+    assert counts[name, 120] < counts["pcg_jacobi", 120] / 3, counts
