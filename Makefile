@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test openfoam plunging streaming fishway vof_convergence dam_break bench lint clean
+.PHONY: test openfoam plunging streaming fishway vof_convergence dam_break accuracy bench lint clean
 
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
@@ -92,6 +92,15 @@ dam_break: $(STAMP)
 	mv results/dam_break.new results/dam_break
 	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k dam_break
 	@echo "results: results/dam_break/ (series.csv, summary.json, frames.pvd for ParaView)"
+
+# What accuracy costs in time: resolution sweeps of both solvers (dam break against Martin & Moyce,
+# the plunging fishway against each solver's finest run) and the MPS options, one case per core
+# -> results/accuracy/report.md (html, accuracy.json, plots); figures into bench/results.json.
+# About 40 minutes on 2 cores; finished cases are reused, so an interrupted sweep resumes.
+# ACCURACY_ARGS: e.g. --scheduler tcp://host:8786 (a Dask cluster), --scenes plunging streaming, --quick.
+ACCURACY_ARGS ?=
+accuracy: $(STAMP) openfoam
+	$(PY) -m compare.accuracy --out results/accuracy --record bench/results.json $(ACCURACY_ARGS)
 
 # Benchmarks: dam break at several resolutions -> bench/results.json; the full 24 s fishway runs
 # -> bench/fishway.json; the interFoam plunging reference at two mesh sizes -> bench/results.json.

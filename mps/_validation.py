@@ -33,6 +33,8 @@ def front_error(t: np.ndarray, front_x: np.ndarray, a: float, g: float = 9.81, t
     T = np.asarray(t) * math.sqrt(2 * g / a) + shift
     Z = np.asarray(front_x) / a
     sel = (mm[:, 0] <= t_max) & (mm[:, 0] >= T.min()) & (mm[:, 0] <= T.max())
+    if not sel.any():  # the run ends before the first measured point
+        return {"rms": float("nan"), "max": float("nan"), "points": 0, "T": [], "Z_sim": [], "Z_measured": []}
     z_sim = np.interp(mm[sel, 0], T, Z)
     diff = z_sim - mm[sel, 1]
     return {

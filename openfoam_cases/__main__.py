@@ -13,8 +13,9 @@ from ._mesh import CaseError
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m openfoam_cases", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    b = sub.add_parser("build", help="write an interFoam case of a fishway scene (mesh included)")
-    b.add_argument("scene", help="scene file with a [fishway] table, e.g. scenes/plunging.toml")
+    b = sub.add_parser("build", help="write an interFoam case of a fishway or tank scene (mesh included)")
+    b.add_argument("scene", help="scene file: a fishway (scenes/plunging.toml) or a closed tank "
+                                 "(scenes/dam_break.toml)")
     b.add_argument("--dx", type=float, required=True, help="cell size (m); every length of the pool must be a multiple")
     b.add_argument("--out", required=True, help="new case folder (outside the source tree, e.g. results/...)")
     b.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a scene value")
@@ -37,9 +38,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"results: {a.case}/summary.json, series.csv, pictures/, postProcessing/, time folders "
                   "(open case.foam in ParaView)")
         else:
+            from ._build import read_case_info
             from ._results import summarise
+            from ._tank import summarise_tank
 
-            summarise(a.case)
+            (summarise_tank if read_case_info(a.case).get("kind") == "tank" else summarise)(a.case)
     except (CaseError, FoamError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

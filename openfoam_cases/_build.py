@@ -41,11 +41,20 @@ def load_fishway_scene(path: str | Path, overrides: tuple[str, ...] | list[str] 
 
 
 def build_case(scene_path: str | Path, dx: float, out: str | Path, overrides=(), end_time: float | None = None) -> Path:
-    """Write a complete interFoam case (mesh included, checkMesh passed) into ``out``.
+    """Write a complete interFoam case (mesh included, checkMesh passed) into ``out``: of the
+    periodic pool for a fishway scene, of the closed tank for a tank scene (``_tank``).
 
     ``out`` must not exist yet: nothing a user ran is overwritten.  ``end_time`` overrides the
     scene's ``run.end_time`` (s) for short runs.
     """
+    try:
+        scene = load_scene(scene_path, list(overrides))
+    except SceneError as e:
+        raise CaseError(str(e)) from None
+    from ._tank import build_tank_case, is_tank_scene
+
+    if is_tank_scene(scene):  # a closed tank (the dam break)
+        return build_tank_case(scene, dx, out, end_time)
     scene = load_fishway_scene(scene_path, overrides)
     fw = scene.fishway
     mesh = PoolMesh.of(fw, dx)

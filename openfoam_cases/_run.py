@@ -139,6 +139,12 @@ def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) ->
 
     case = Path(case)
     info = read_case_info(case)
+    if info.get("kind") == "tank":
+        from ._tank import run_tank_case
+
+        if np != 1:
+            raise CaseError("--np: a tank case runs on one rank (it is small)")
+        return run_tank_case(case, progress=progress, log=log)
     if not isinstance(np, int) or np < 1:
         raise CaseError(f"--np: the number of MPI ranks must be a whole number >= 1, got {np!r}")
     require_openfoam()

@@ -3,6 +3,7 @@ resume, the still pool, and the summary keys shared with MPS."""
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
@@ -11,9 +12,13 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from mps._scene import Rectangle
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
 from openfoam_cases._mesh import initial_alpha
+from openfoam_cases._tank import covered_fraction, first_crossing
 
 from .conftest import ROOT, SCENES, scene
 
@@ -77,9 +82,54 @@ def test_initial_fill_holds_the_mps_water_area():
         assert initial_alpha(centres, fill, dx).sum() * dx == pytest.approx(fill, rel=1e-12)
 
 
-def test_build_refuses_a_scene_without_fishway(tmp_path):
-    with pytest.raises(CaseError, match=r"no \[fishway\] table"):
+def test_tank_cell_size_that_does_not_fit_names_the_key(tmp_path):
+    # The dam-break tank is 0.584 m x 0.73 m: 0.01 m divides neither.
+    with pytest.raises(CaseError, match=r"geometry\.tank\.length"):
         build_case(SCENES / "dam_break.toml", 0.01, tmp_path / "c")
+    assert not (tmp_path / "c").exists()
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(0.0, 0.3), st.floats(0.01, 0.3), st.floats(0.0, 0.3), st.floats(0.01, 0.4))
+def test_tank_fill_covers_the_scene_water_exactly(x0, w, y0, h):
+    # Any rectangle inside the tank, cut anywhere by the cells: the water area is the rectangle's.
+    dx = 0.0146
+    xc, yc = np.arange(dx / 2, 0.584, dx), np.arange(dx / 2, 0.73, dx)
+    X, Y = np.meshgrid(xc, yc, indexing="ij")
+    centres = np.column_stack([X.ravel(), Y.ravel()])
+    r = Rectangle(x=(x0, x0 + w), y=(y0, y0 + h))
+    alpha = covered_fraction(centres, dx, [r])
+    assert alpha.min() >= 0.0 and alpha.max() <= 1.0
+    assert alpha.sum() * dx * dx == pytest.approx(w * h, rel=1e-9)
+
+
+def test_first_crossing_is_linear_between_centres():
+    s = np.array([0.5, 1.5, 2.5, 3.5])
+    assert first_crossing(s, np.array([1.0, 1.0, 0.0, 0.0]), 0.0) == pytest.approx(2.0)  # a full edge
+    assert first_crossing(s, np.array([1.0, 0.75, 0.25, 0.0]), 0.0) == pytest.approx(2.0)
+    assert first_crossing(s, np.array([0.2, 1.0, 1.0, 1.0]), 0.0) == 0.0    # dry at the wall
+    assert first_crossing(s, np.ones(4), 0.0) == pytest.approx(4.0)          # wet to the far end
+
+
+@needs_foam
+def test_dam_break_tank_case_runs_and_measures_the_front(tmp_path):
+    # a/10 (2000 cells) for 0.1 s: the front starts at a exactly, advances, and no water is lost.
+    c = build_case(SCENES / "dam_break.toml", 0.0146, tmp_path / "tank", end_time=0.1)
+    info = json.loads((c / "case.json").read_text())
+    assert info["kind"] == "tank" and info["cells"] == 40 * 50
+    assert info["water_area_initial"] == pytest.approx(0.146 * 0.292, rel=1e-12)
+    r = subprocess.run([sys.executable, "-m", "openfoam_cases", "run", str(c), "--no-progress"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads((c / "summary.json").read_text())
+    assert s["column_width"] == pytest.approx(0.146)
+    assert abs(s["water_area_change"]) < 1e-4  # MULES keeps alpha bounded and conservative: round-off level
+    rows = list(csv.DictReader(open(c / "series.csv")))
+    front = [float(x["front_x"]) for x in rows]
+    height = [float(x["column_height"]) for x in rows]
+    assert front[0] == pytest.approx(0.146) and front[-1] > 0.2          # Z(T = 1.16) ~ 1.5 measured
+    assert height[0] == pytest.approx(0.292) and height[-1] < height[0]
+    assert math.isfinite(s["front_error_rms_a"]) and s["front_error_points"] >= 2
 
 
 def test_cli_bad_dx_is_one_line_naming_the_key(tmp_path):

@@ -1,0 +1,351 @@
+"""What accuracy costs in time: the sweep's plan, its error measures, and the report.
+
+Errors (every one measured from a run, none extrapolated):
+
+- dam break: RMS of Z(T) = front / a against Martin & Moyce for T <= 3, raw and with the fixed
+  release shift (``mps._validation.RELEASE_SHIFT_T``, stated in advance), per solver and
+  resolution; and the RMS of Z(T) against the same solver's finest run (self-convergence);
+- fishway: against the finest run of the same solver, the relative error of the mean crest
+  discharge, the RMS of the mean surface profile over the mean depth, and the RMS of the time-mean
+  velocity over the crest velocity (both fields on one grid of spacing 2 x the coarser resolution,
+  ``compare._grid``); and between the solvers at matched cost (each MPS run against the interFoam run
+  nearest to it in wall time);
+- options: the dam break error and cost of each option value beside the default's.
+
+The observed order between two resolutions h1 > h2 (errors against the finest run, e1 and e2) is
+p = log(e1 / e2) / log(h1 / h2); it is given only where the errors fall with h.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from mps._output import atomic_write
+
+from ._sweep import Case
+
+A = 0.146
+"""m, the dam break's column width (scenes/dam_break.toml)."""
+DAM_BREAK_END = 0.28
+"""s: T = 3.24, just past the last compared point T = 3 (the front reaches the far wall at T ~ 3.3)."""
+THRESHOLDS = (0.05, 0.02)
+"""Front RMS errors (in a) for the headline: at what wall time each solver first reaches them."""
+
+
+def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[Case]:
+    """The cases of ``make accuracy`` (or of its ``--quick`` variant, a few minutes in all)."""
+    cases: list[Case] = []
+    db = "scenes/dam_break.toml"
+    if quick:
+        mps_n, vof_n, t_db = (6, 8), (5, 10), 0.1
+    else:
+        mps_n, vof_n, t_db = (10, 14, 20, 28, 40), (10, 20, 40, 80), DAM_BREAK_END
+    cases += [Case("dam_break", "mps", db, A / n, t_db, label=f"a/{n}") for n in mps_n]
+    cases += [Case("dam_break", "interFoam", db, A / n, t_db, label=f"a/{n}") for n in vof_n]
+
+    # Options that trade accuracy for time: the MPS dam break at a/20 (a/8 quick), one change each.
+    n_opt = 8 if quick else 20
+    options = ["numerics.pressure.rtol=1e-3", "numerics.courant=0.2"] if quick else [
+        "numerics.pressure.rtol=1e-3", "numerics.pressure.rtol=1e-4", "numerics.pressure.rtol=1e-8",
+        "numerics.courant=0.05", "numerics.courant=0.2",
+        "numerics.re_laplacian=3.1", "numerics.re_laplacian=2.1",
+        "numerics.gradient='seed'", "numerics.pressure.solver='pcg_two_level_smoothed'",
+    ]
+    cases.append(Case("options", "mps", db, A / n_opt, t_db, label=f"a/{n_opt} default"))
+    for o in options:
+        cases.append(Case("options", "mps", db, A / n_opt, t_db, sets=(o,), option=o, label=f"a/{n_opt} {o}"))
+
+    for name in scenes:
+        path = f"scenes/{name}.toml"
+        if quick:  # 2 s from rest, 'developed' from 1 s: the pipeline, not the physics
+            sets = ("fishway.developed_from=1.0", "run.output_interval=0.1")
+            mps_d0, vof_dx, t_end = (0.05 / 3, 0.0125), (0.01,), 2.0
+        else:
+            sets = ()
+            mps_d0, vof_dx, t_end = (0.05 / 3, 0.0125, 0.01, 0.05 / 7), (0.01, 0.005), 24.0
+        cases += [Case(name, "mps", path, d, t_end, sets=sets, label=f"d0 {1e3 * d:.3g} mm") for d in mps_d0]
+        cases += [Case(name, "interFoam", path, d, t_end, sets=sets, label=f"dx {1e3 * d:.3g} mm") for d in vof_dx]
+    return cases
+
+
+# ---------------------------------------------------------------------------------------------
+# Error measures.
+
+
+def observed_orders(h: list[float], e: list[float]) -> list[float | None]:
+    """p between consecutive resolutions (h descending), None where the error does not fall."""
+    out: list[float | None] = []
+    pairs = list(zip(h, e, strict=True))
+    for (h1, e1), (h2, e2) in zip(pairs, pairs[1:], strict=False):
+        ok = all(v is not None and math.isfinite(v) for v in (e1, e2)) and e1 > e2 > 0 and h1 > h2
+        out.append(math.log(e1 / e2) / math.log(h1 / h2) if ok else None)
+    return out
+
+
+def front_difference(a: dict, b: dict) -> float:
+    """RMS of Z_a(T) - Z_b(T) (in a) on a's output times, b interpolated, over T <= 3."""
+    g, aa = 9.81, A
+    ta, za = np.asarray(a["front_t"]), np.asarray(a["front_Z"])
+    tb, zb = np.asarray(b["front_t"]), np.asarray(b["front_Z"])
+    T = ta * math.sqrt(2 * g / aa)
+    sel = (T <= 3.0) & (ta <= tb.max())
+    return float(np.sqrt(np.mean((za[sel] - np.interp(ta[sel], tb, zb)) ** 2))) if sel.any() else math.nan
+
+
+def fishway_difference(a: dict, b: dict) -> dict:
+    """Errors of run a against run b (same scene): q, the mean surface and the time-mean velocity."""
+    from mps._scene import load_scene
+
+    from ._grid import Grid, TimeMeanOnGrid
+    from ._metrics import relative_difference, surface_difference, velocity_difference
+    from ._report import _on_stations
+    from ._snapshot import mps_snapshots, vof_snapshots
+
+    fw = load_scene(Path(b["run"]) / "scene.toml").fishway  # as run: with the case's overrides
+    xa, xb = np.asarray(a["surface_x"], float), np.asarray(b["surface_x"], float)
+    x = xa if len(xa) <= len(xb) else xb
+    ea = _on_stations(xa, np.asarray(a["surface_mean"], float), x)
+    eb = _on_stations(xb, np.asarray(b["surface_mean"], float), x)
+    pool = x < fw.pool_length - fw.weir_thickness
+    depth = float(np.nanmean(eb[pool]))
+    surf = surface_difference(ea[pool], eb[pool], depth)
+    h = max(a["case"]["resolution"], b["case"]["resolution"])
+    grid = Grid.of_fishway(fw, h)
+    means = []
+    for r in (a, b):
+        f = TimeMeanOnGrid(grid, 1.5 * grid.h)
+        load = mps_snapshots if r["case"]["solver"] == "mps" else vof_snapshots
+        for s in load(r["run"], fw.developed_from):
+            f.add(s)
+        means.append(f.mean())
+    vel = velocity_difference(means[0], means[1], b["u_crest"])
+    return {"q": relative_difference(a["q_crest"], b["q_crest"]), "surface": surf["rms_over_depth"],
+            "velocity": vel["rms_difference"], "velocity_correlation": vel["correlation"]}
+
+
+def analyse(results: list[dict]) -> dict:
+    """Every error of the sweep, grouped; failed cases are listed with their error."""
+    ok = [r for r in results if r.get("status") == "completed"]
+    out: dict = {"failed": [{"id": r.get("id"), "error": r.get("error")} for r in results
+                            if r.get("status") != "completed"]}
+
+    def group(g, solver=None):
+        rs = [r for r in ok if r["case"]["group"] == g and (solver is None or r["case"]["solver"] == solver)]
+        return sorted(rs, key=lambda r: -r["case"]["resolution"])
+
+    db = {}
+    for solver in ("mps", "interFoam"):
+        rs = group("dam_break", solver)
+        if not rs:
+            continue
+        finest = rs[-1]
+        rows = []
+        for r in rs:
+            rows.append({"id": r["id"], "label": r["case"]["label"], "resolution": r["case"]["resolution"],
+                         "wall_time_s": r["wall_time_s"], "size": r.get("particles") or r.get("cells"),
+                         "front_rms_raw": r["front_error_rms_a"], "front_rms_shifted": r["front_error_rms_a_shifted"],
+                         "front_vs_finest": front_difference(r, finest) if r is not finest else None})
+        h = [x["resolution"] for x in rows[:-1]]
+        rows_order = observed_orders(h, [x["front_vs_finest"] for x in rows[:-1]])
+        headline = {}
+        for thr in THRESHOLDS:
+            for kind in ("raw", "shifted"):
+                hit = [x for x in rows if x[f"front_rms_{kind}"] <= thr]
+                best = min(hit, key=lambda x: x["wall_time_s"]) if hit else None
+                headline[f"{kind}_{thr:g}"] = ({"wall_time_s": best["wall_time_s"], "label": best["label"]}
+                                               if best else None)
+        db[solver] = {"rows": rows, "order_vs_finest": rows_order, "headline": headline}
+    out["dam_break"] = db
+
+    opts = group("options")
+    if opts:
+        default = next((r for r in opts if not r["case"]["option"]), None)
+        out["options"] = [{"option": r["case"]["option"] or "default", "wall_time_s": r["wall_time_s"],
+                           "front_rms_raw": r["front_error_rms_a"], "front_rms_shifted": r["front_error_rms_a_shifted"],
+                           "vs_default": front_difference(r, default) if default and r is not default else None,
+                           "cost_vs_default": r["wall_time_s"] / default["wall_time_s"] if default else None}
+                          for r in opts]
+        failed_opts = [r for r in results
+                       if r.get("status") != "completed" and r.get("case", {}).get("group") == "options"]
+        out["options"] += [{"option": r["case"]["option"], "failed": r.get("error")} for r in failed_opts]
+
+    fish = {}
+    for name in sorted({r["case"]["group"] for r in ok} - {"dam_break", "options"}):
+        fish[name] = {}
+        for solver in ("mps", "interFoam"):
+            rs = group(name, solver)
+            if not rs:
+                continue
+            finest = rs[-1]
+            rows = []
+            for r in rs:
+                d = fishway_difference(r, finest) if r is not finest else {}
+                rows.append({"id": r["id"], "label": r["case"]["label"], "resolution": r["case"]["resolution"],
+                             "wall_time_s": r["wall_time_s"], "size": r.get("particles") or r.get("cells"),
+                             "q_crest": r["q_crest"], "Qt": r["Qt"], "regime": r["regime"],
+                             **{f"{k}_vs_finest": v for k, v in d.items()}})
+            h = [x["resolution"] for x in rows[:-1]]
+            orders = {k: observed_orders(h, [x.get(f"{k}_vs_finest") for x in rows[:-1]])
+                      for k in ("q", "surface", "velocity")}
+            fish[name][solver] = {"rows": rows, "order_vs_finest": orders}
+        m, v = group(name, "mps"), group(name, "interFoam")
+        if m and v:
+            matched = []
+            for r in m:
+                near = min(v, key=lambda x: abs(math.log(x["wall_time_s"] / r["wall_time_s"])))
+                d = fishway_difference(r, near)
+                matched.append({"mps": r["case"]["label"], "mps_wall_s": r["wall_time_s"],
+                                "interFoam": near["case"]["label"], "interFoam_wall_s": near["wall_time_s"], **d})
+            fish[name]["matched_cost"] = matched
+    out["fishway"] = fish
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Report.
+
+
+def _f(v, digits=3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, str):
+        return v
+    if isinstance(v, float) and not math.isfinite(v):
+        return "n/a"
+    return f"{v:.{digits}g}"
+
+
+def report_markdown(an: dict, meta: dict) -> str:
+    L = ["# What accuracy costs in time", "",
+         f"Machine: {meta['machine']}.  Each case ran alone on one core: MPS with {meta['threads']} numba "
+         f"thread, interFoam serial (one rank); {meta['workers']} cases at a time.  Wall time: MPS the run's own "
+         "(after an untimed first step that keeps the numba compile out), interFoam the solver's (meshing "
+         "excluded).  Every point below was run; none is extrapolated.", ""]
+    if an["failed"]:
+        L += ["## Cases that failed", "", "| case | error |", "|---|---|"]
+        L += [f"| {f['id']} | {f['error']} |" for f in an["failed"]]
+        L.append("")
+    L += ["## Dam break against Martin & Moyce (1952)", "",
+          "Error: RMS of Z(T) = front / a against the measured surge front for T <= 3 (in units of the "
+          f"column width a = {A} m), raw and with the fixed release shift T -> T + {meta['release_shift']} "
+          "(stated in advance, validation/README.md); 'vs finest': RMS of Z(T) against the same solver's "
+          "finest run.", "", "![dam break](dam_break_error_vs_time.png)", ""]
+    for solver, d in an["dam_break"].items():
+        L += [f"### {solver}", "", "| resolution | size | wall (s) | RMS raw (a) | RMS shifted (a) | vs finest (a) |",
+              "|---|---:|---:|---:|---:|---:|"]
+        L += [f"| {r['label']} | {r['size']} | {_f(r['wall_time_s'])} | {_f(r['front_rms_raw'])} | "
+              f"{_f(r['front_rms_shifted'])} | {_f(r['front_vs_finest'])} |" for r in d["rows"]]
+        L += ["", "Observed order against the finest run: "
+              + ", ".join(_f(p, 2) for p in d["order_vs_finest"]) if d["order_vs_finest"] else "", ""]
+        hl = d["headline"]
+        L += ["Reaches (first measured point, least wall time): "
+              + "; ".join(f"{k.replace('_', ' ')} a: "
+                          + (f"{_f(v['wall_time_s'])} s ({v['label']})" if v else "not reached")
+                          for k, v in hl.items()), ""]
+    if an.get("options"):
+        L += ["## Options that trade accuracy for time (MPS dam break)", "",
+              "| option | wall (s) | cost / default | RMS raw (a) | RMS shifted (a) | vs default (a) |",
+              "|---|---:|---:|---:|---:|---:|"]
+        for o in an["options"]:
+            if "failed" in o:
+                L.append(f"| {o['option']} | failed: {o['failed']} | | | | |")
+            else:
+                L.append(f"| {o['option']} | {_f(o['wall_time_s'])} | {_f(o['cost_vs_default'])} | "
+                         f"{_f(o['front_rms_raw'])} | {_f(o['front_rms_shifted'])} | {_f(o['vs_default'])} |")
+        L.append("")
+    for name, d in an["fishway"].items():
+        L += [f"## Fishway: {name}", "",
+              "Errors against the finest run of the same solver: q = |q - q_finest| / q_finest (mean crest "
+              "discharge over the developed period), surface = RMS of the mean surface profile / mean depth, "
+              "velocity = RMS of the time-mean velocity / crest velocity (grid 2 x the coarser spacing).", "",
+              f"![{name}]({name}_error_vs_time.png)", ""]
+        for solver in ("mps", "interFoam"):
+            if solver not in d:
+                continue
+            s = d[solver]
+            L += [f"### {solver}", "",
+                  "| resolution | size | wall (s) | q (m^2/s) | Qt | regime | q err | surface err | "
+                  "velocity err | velocity corr |", "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+            L += [f"| {r['label']} | {r['size']} | {_f(r['wall_time_s'])} | {_f(r['q_crest'])} | {_f(r['Qt'])} | "
+                  f"{r['regime']} | {_f(r.get('q_vs_finest'))} | {_f(r.get('surface_vs_finest'))} | "
+                  f"{_f(r.get('velocity_vs_finest'))} | {_f(r.get('velocity_correlation_vs_finest'))} |"
+                  for r in s["rows"]]
+            L += ["", "Observed order against the finest run: " + "; ".join(
+                f"{k} " + ", ".join(_f(p, 2) for p in v) for k, v in s["order_vs_finest"].items() if v), ""]
+        if d.get("matched_cost"):
+            L += ["### Between the solvers at matched cost", "",
+                  "| MPS | wall (s) | interFoam | wall (s) | q diff | surface diff | velocity diff | correlation |",
+                  "|---|---:|---|---:|---:|---:|---:|---:|"]
+            L += [f"| {m['mps']} | {_f(m['mps_wall_s'])} | {m['interFoam']} | {_f(m['interFoam_wall_s'])} | "
+                  f"{_f(m['q'])} | {_f(m['surface'])} | {_f(m['velocity'])} | {_f(m['velocity_correlation'])} |"
+                  for m in d["matched_cost"]]
+            L.append("")
+    return "\n".join(L) + "\n"
+
+
+def pictures(an: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    marks = {"mps": "o", "interFoam": "s"}
+    if an["dam_break"]:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for solver, d in an["dam_break"].items():
+            for kind, ls in (("raw", "-"), ("shifted", "--")):
+                t = [r["wall_time_s"] for r in d["rows"]]
+                e = [r[f"front_rms_{kind}"] for r in d["rows"]]
+                ax.loglog(t, e, ls, marker=marks[solver], label=f"{solver}, {kind}")
+                if kind == "raw":
+                    for r in d["rows"]:
+                        ax.annotate(r["label"], (r["wall_time_s"], r["front_rms_raw"]), fontsize=7,
+                                    textcoords="offset points", xytext=(3, 3))
+        for thr in THRESHOLDS:
+            ax.axhline(thr, color="0.6", lw=0.8, ls=":")
+        ax.set_xlabel("wall time (s, one core)")
+        ax.set_ylabel("front RMS error, T <= 3 (a)")
+        ax.set_title("Dam break: error against Martin & Moyce vs cost")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "dam_break_error_vs_time.png", dpi=120)
+        plt.close(fig)
+    for name, d in an["fishway"].items():
+        fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+        for ax, key, title in zip(axes, ("q", "surface", "velocity"),
+                                  ("mean discharge", "mean surface / depth", "time-mean velocity / u_crest"),
+                                  strict=True):
+            for solver in ("mps", "interFoam"):
+                if solver not in d:
+                    continue
+                rows = [r for r in d[solver]["rows"] if r.get(f"{key}_vs_finest") is not None]
+                if rows:
+                    ax.loglog([r["wall_time_s"] for r in rows], [max(r[f"{key}_vs_finest"], 1e-4) for r in rows],
+                              marker=marks[solver], label=solver)
+                    for r in rows:
+                        ax.annotate(r["label"], (r["wall_time_s"], max(r[f"{key}_vs_finest"], 1e-4)), fontsize=7,
+                                    textcoords="offset points", xytext=(3, 3))
+            ax.set_title(f"{name}: {title}")
+            ax.set_xlabel("wall time (s, one core)")
+            ax.set_ylabel("error against the finest run")
+            ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / f"{name}_error_vs_time.png", dpi=120)
+        plt.close(fig)
+
+
+def write_report(results: list[dict], out: str | Path, meta: dict) -> dict:
+    from ._report import _html
+
+    out = Path(out)
+    an = analyse(results)
+    atomic_write(out / "accuracy.json", json.dumps({"meta": meta, "analysis": an}, indent=2, default=float))
+    pictures(an, out)
+    md = report_markdown(an, meta)
+    atomic_write(out / "report.md", md)
+    atomic_write(out / "report.html", _html(md, "accuracy versus time"))
+    return an

@@ -1,0 +1,245 @@
+"""Running the cases of a sweep: one case per core locally, or on a Dask cluster.
+
+A case is a ``Case`` (which solver, which scene, which resolution and overrides); ``run_case``
+runs it in its own folder ``ROOT/cases/<id>/`` and writes ``result.json`` there, atomically, as its
+last act.  A folder with a ``result.json`` is a finished case: it is read back, not run again, so an
+interrupted sweep resumes where it stopped.  A case that fails writes a result too, with
+``status = "failed"`` and the error, so the report shows it instead of dropping it (``retry_failed``
+runs those again).
+
+Wall time: every MPS case runs with one numba thread, after an untimed first step of a throw-away
+copy of the same scene (the numba compile or cache load stays out of the figure); the time is the
+run's own (frames written included).  Every interFoam case runs serially (one rank); the time is
+interFoam's (meshing excluded).  Locally the pool has as many workers as cores (or ``workers``), so
+each case has one core to itself.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import as_completed as local_as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from mps._output import atomic_write
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULT = "result.json"
+THREADS_PER_CASE = 1
+
+
+@dataclass(frozen=True)
+class Case:
+    """One point of a sweep."""
+
+    group: str
+    """What it belongs to: 'dam_break', 'plunging', 'streaming' or 'options'."""
+    solver: str
+    """'mps' or 'interFoam'."""
+    scene: str
+    """Scene file, relative to the repository root."""
+    resolution: float
+    """d0 (MPS) or dx (interFoam), m."""
+    end_time: float
+    """Simulated time, s."""
+    sets: tuple[str, ...] = ()
+    """Scene overrides (``section.key=value``) besides the resolution and the end time."""
+    option: str = ""
+    """For the options group: the option's name and value, e.g. 'numerics.courant=0.2' ('' = default)."""
+    label: str = ""
+
+    @property
+    def id(self) -> str:
+        parts = [self.group, self.solver, f"{self.resolution:.6g}"]
+        if self.option:
+            parts.append(self.option.replace("numerics.", "").replace("=", "-").replace(".", "_"))
+        return "__".join(p.replace("/", "_") for p in parts)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def run_case(case: Case, root: str | Path) -> dict:
+    """Run one case (or read back its finished result); never raises for a failed run."""
+    folder = Path(root) / "cases" / case.id
+    done = folder / RESULT
+    if done.exists():
+        return json.loads(done.read_text())
+    if folder.exists():  # an interrupted attempt: start it again whole
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True)
+    start = time.perf_counter()
+    try:
+        measured = _run_mps(case, folder) if case.solver == "mps" else _run_vof(case, folder)
+        result = {"status": "completed", **measured}
+    except Exception as e:  # noqa: BLE001 - every failure is reported in the table, none is dropped
+        result = {"status": "failed", "error": f"{type(e).__name__}: {e}".splitlines()[0][:300],
+                  "traceback": traceback.format_exc()[-2000:]}
+    result.update(case=case.to_json(), id=case.id, folder=str(folder),
+                  elapsed_s=time.perf_counter() - start, host=os.uname().nodename)
+    atomic_write(done, json.dumps(result, indent=2))
+    return result
+
+
+def _scene_sets(case: Case) -> list[str]:
+    return [*case.sets, f"run.end_time={case.end_time!r}"]
+
+
+def _run_mps(case: Case, folder: Path) -> dict:
+    import numba
+
+    from mps import Simulation, load_scene
+    from mps._validation import RELEASE_SHIFT_T, front_error
+
+    numba.set_num_threads(THREADS_PER_CASE)
+    sets = _scene_sets(case) + [f"geometry.d0={case.resolution!r}"]
+    fishway = case.group in ("plunging", "streaming")
+    if not fishway:
+        sets.append("run.frames=false")
+    scene = load_scene(ROOT / case.scene, sets)
+    warm = Simulation(scene, log=lambda m: None)
+    warm.step(warm.nominal_dt())  # compile / cache load, untimed
+    del warm
+    with open(folder / "log.mps", "w") as logf:
+        sim = Simulation(scene, out=folder / "run", log=lambda m: print(m, file=logf, flush=True))
+        summary = sim.run()
+    if summary["status"] != "completed":
+        raise RuntimeError(f"MPS run ended {summary['status']}")
+    out = {
+        "wall_time_s": summary["wall_time_s"],
+        "particles": summary["particles"]["fluid"],
+        "steps": summary["steps"],
+        "threads": numba.get_num_threads(),
+        "ppe_mean_iterations": summary["ppe"]["mean_iterations"],
+        "ppe_failures": summary["ppe"]["failures"],
+        "run": str(folder / "run"),
+    }
+    if fishway:
+        from mps._fishway import analyse_run
+
+        fw = analyse_run(folder / "run", log=lambda m: None)
+        out.update(_fishway_measures(fw))
+    else:
+        rows = sim.rows
+        t = [r["t"] for r in rows]
+        front = [r["front_x"] for r in rows]
+        a = _column_width(scene)
+        g = math.hypot(*scene.effects.gravity.acceleration)
+        out.update(front_error_rms_a=front_error(t, front, a, g)["rms"],
+                   front_error_rms_a_shifted=front_error(t, front, a, g, shift=RELEASE_SHIFT_T)["rms"],
+                   front_t=t, front_Z=[f / a for f in front])
+    return out
+
+
+def _column_width(scene) -> float:
+    return max(r.x[1] for r in scene.geometry.fluid) - min(r.x[0] for r in scene.geometry.fluid)
+
+
+def _fishway_measures(s: dict) -> dict:
+    keys = ("q_crest", "q_mid_pool", "q_spread_1s", "Qt", "regime", "R", "u_crest", "surface_x", "surface_mean",
+            "surface_std", "x_impact")
+    return {k: s.get(k) for k in keys}
+
+
+def _run_vof(case: Case, folder: Path) -> dict:
+    from openfoam_cases import build_case
+    from openfoam_cases._run import run_case as run_foam
+
+    c = build_case(ROOT / case.scene, case.resolution, folder / "case", list(case.sets), case.end_time)
+    s = run_foam(c, np=1, progress=False, log=lambda m: None)
+    out = {"wall_time_s": s["wall_time_s"], "cells": s["cells"], "threads": 1, "run": str(c)}
+    if case.group in ("plunging", "streaming"):
+        out.update(_fishway_measures(s))
+    else:
+        rows = list(_csv(c / "series.csv"))
+        a = s["column_width"]
+        out.update(front_error_rms_a=s["front_error_rms_a"], front_error_rms_a_shifted=s["front_error_rms_a_shifted"],
+                   front_t=[r["t"] for r in rows], front_Z=[r["front_x"] / a for r in rows])
+    return out
+
+
+def _csv(path: Path):
+    import csv
+
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            yield {k: float(v) for k, v in r.items()}
+
+
+def execute(cases: list[Case], root: str | Path, workers: int | None = None, scheduler: str | None = None,
+            retry_failed: bool = False, progress: bool = True) -> list[dict]:
+    """Run every case (finished ones are read back) and return their results in the cases' order.
+
+    Locally: a process pool of ``workers`` (default: the number of cores).  With ``scheduler``
+    (``tcp://host:port``): the cases go to that Dask cluster (``dask.distributed``); the folder
+    ``root`` must then be one the workers see (a shared file system)."""
+    root = Path(root)
+    (root / "cases").mkdir(parents=True, exist_ok=True)
+    if retry_failed:
+        for c in cases:
+            f = root / "cases" / c.id / RESULT
+            if f.exists() and json.loads(f.read_text()).get("status") == "failed":
+                f.unlink()
+    results: dict[str, dict] = {}
+    todo = []
+    for c in cases:
+        f = root / "cases" / c.id / RESULT
+        if f.exists():
+            results[c.id] = json.loads(f.read_text())
+        else:
+            todo.append(c)
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case", desc="accuracy sweep")
+    # The costliest cases first, so that the pool does not end waiting on one long case.
+    todo.sort(key=_cost_guess, reverse=True)
+    if todo and scheduler:
+        from distributed import Client
+        from distributed import as_completed as dask_as_completed
+
+        with Client(scheduler) as client:
+            futures = {client.submit(run_case, c, str(root), pure=False, key=f"fishway-{c.id}"): c for c in todo}
+            for fut in dask_as_completed(futures):
+                _collect(results, futures[fut], fut, bar)
+    elif todo:
+        n = workers or os.cpu_count() or 1
+        if n == 1:
+            for c in todo:
+                results[c.id] = run_case(c, root)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            import multiprocessing as mp
+
+            with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+                futures = {pool.submit(run_case, c, str(root)): c for c in todo}
+                for fut in local_as_completed(futures):
+                    _collect(results, futures[fut], fut, bar)
+    if bar is not None:
+        bar.close()
+    return [results[c.id] for c in cases]
+
+
+def _collect(results: dict, case: Case, fut, bar) -> None:
+    try:
+        results[case.id] = fut.result()
+    except Exception as e:  # noqa: BLE001 - a worker lost (killed, out of memory): still reported
+        results[case.id] = {"status": "failed", "error": f"worker: {type(e).__name__}: {e}"[:300],
+                            "case": case.to_json(), "id": case.id}
+    if bar is not None:
+        r = results[case.id]
+        bar.set_postfix_str(f"{case.id}: {r['status']}", refresh=False)
+        bar.update(1)
+
+
+def _cost_guess(c: Case) -> float:
+    """Relative cost for the ordering only: cells or particles times steps ~ h^-3 in 2D."""
+    return c.end_time / c.resolution ** 3 * (5.0 if c.solver == "interFoam" else 1.0)

@@ -1,0 +1,102 @@
+"""compare/_accuracy.py and compare/_sweep.py: error measures with known answers, the sweep's
+resume and failure reporting, the Dask path, and the --quick sweep end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from compare._accuracy import A, front_difference, observed_orders, plan
+from compare._sweep import RESULT, Case, execute
+
+from .conftest import ROOT
+from .test_openfoam_cases import needs_foam
+
+
+def test_observed_order_of_a_known_power_law():
+    h = [0.04, 0.02, 0.01]
+    e = [3.0 * x**2 for x in h]
+    assert observed_orders(h, e) == pytest.approx([2.0, 2.0])
+
+
+def test_observed_order_is_none_where_the_error_does_not_fall():
+    assert observed_orders([0.04, 0.02, 0.01], [0.1, 0.2, 0.05])[0] is None
+    assert observed_orders([0.04, 0.02], [0.1, None]) == [None]
+
+
+def test_front_difference_known_offset():
+    t = [i * 0.01 for i in range(30)]
+    a = {"front_t": t, "front_Z": [1 + 5 * x for x in t]}
+    b = {"front_t": t, "front_Z": [1.1 + 5 * x for x in t]}
+    assert front_difference(a, a) == 0.0
+    assert front_difference(a, b) == pytest.approx(0.1)  # 0.1 a everywhere
+
+
+def test_plans_name_every_case_once_and_meet_the_issue():
+    full = plan()
+    ids = [c.id for c in full]
+    assert len(ids) == len(set(ids))
+    mps_db = [c for c in full if c.group == "dam_break" and c.solver == "mps"]
+    assert 4 <= len(mps_db) <= 6 and min(c.resolution for c in mps_db) <= A / 40 + 1e-12  # >= 40 across a
+    assert len([c for c in full if c.group == "dam_break" and c.solver == "interFoam"]) >= 3
+    assert len([c for c in full if c.group == "plunging" and c.solver == "mps"]) >= 3
+    assert {c.option.split("=")[0] for c in full if c.option} >= {
+        "numerics.pressure.rtol", "numerics.courant", "numerics.re_laplacian", "numerics.gradient"}
+    assert len({c.id for c in plan(quick=True)}) == len(plan(quick=True))
+
+
+def _tiny(option: str = "") -> Case:
+    sets = (option,) if option else ()
+    # a/5 for 0.08 s (T = 0.93: two measured points with the release shift too): well under a second.
+    return Case("dam_break", "mps", "scenes/dam_break.toml", A / 5, 0.08, sets=sets, option=option, label="a/5")
+
+
+def test_sweep_reuses_finished_cases_and_reports_failures(tmp_path):
+    good = _tiny()
+    bad = _tiny("numerics.re_laplacian=0.5")  # re <= d0: the scene refuses it, naming the key
+    first = execute([good, bad], tmp_path, workers=1, progress=False)
+    assert first[0]["status"] == "completed" and math.isfinite(first[0]["front_error_rms_a"])
+    assert first[1]["status"] == "failed" and "re_laplacian" in first[1]["error"]
+    stamp = (tmp_path / "cases" / good.id / RESULT).stat().st_mtime_ns
+    again = execute([good, bad], tmp_path, workers=1, progress=False)
+    assert (tmp_path / "cases" / good.id / RESULT).stat().st_mtime_ns == stamp  # read back, not rerun
+    assert again[1]["status"] == "failed"  # a failure is a result too: kept until --retry-failed
+    (tmp_path / "cases" / good.id / RESULT).unlink()  # an interrupted case: run again whole
+    assert execute([good], tmp_path, workers=1, progress=False)[0]["status"] == "completed"
+
+
+def test_sweep_runs_on_a_dask_scheduler(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    # In-process workers: the Client/scheduler path without spawning interpreters (a real cluster's
+    # workers import this repository from PYTHONPATH, README "Accuracy versus time").
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        res = execute([_tiny()], tmp_path, scheduler=cluster.scheduler_address, progress=False)
+    assert res[0]["status"] == "completed"
+    assert (tmp_path / "cases" / _tiny().id / RESULT).exists()
+
+
+@needs_foam
+def test_quick_sweep_end_to_end(tmp_path):
+    out = tmp_path / "accuracy"
+    bench = tmp_path / "bench.json"
+    p = subprocess.run([sys.executable, "-m", "compare.accuracy", "--quick", "--out", str(out), "--no-progress",
+                        "--record", str(bench)], cwd=ROOT, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr[-3000:]
+    data = json.loads((out / "accuracy.json").read_text())["analysis"]
+    assert data["failed"] == []
+    for solver in ("mps", "interFoam"):
+        rows = data["dam_break"][solver]["rows"]
+        assert len(rows) == 2 and all(math.isfinite(r["front_rms_raw"]) and r["wall_time_s"] > 0 for r in rows)
+        # 0.1 s of collapse (T <= 1.2): the fronts of every level within 0.3 a of the measurement.
+        assert all(r["front_rms_raw"] < 0.3 for r in rows), rows
+    fish = data["fishway"]["plunging"]
+    assert fish["mps"]["rows"][0]["q_vs_finest"] is not None
+    assert math.isfinite(fish["matched_cost"][0]["velocity"])
+    for f in ("report.md", "report.html", "dam_break_error_vs_time.png", "plunging_error_vs_time.png"):
+        assert (out / f).exists(), f
+    assert "accuracy_sweep_quick" in json.loads(bench.read_text())
