@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test openfoam plunging streaming fishway vof_convergence dam_break accuracy bench lint clean
+.PHONY: test openfoam plunging streaming fishway vof_convergence vof_cascade dam_break accuracy bench lint clean
 
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
@@ -67,7 +67,7 @@ fishway:
 	rm -rf results/$(CASE)/vof.prev; if [ -d results/$(CASE)/vof ]; then mv results/$(CASE)/vof results/$(CASE)/vof.prev; fi
 	mv results/$(CASE)/vof.new results/$(CASE)/vof
 	-$(PY) -m compare results/$(CASE)/mps results/$(CASE)/vof --out results/$(CASE)
-	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "$(CASE) and not converges"; \
+	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "$(CASE) and not converges and not cascade"; \
 	status=$$?; \
 	echo "results: results/$(CASE)/report.md (and report.html, comparison.json, pictures/)"; \
 	echo "         results/$(CASE)/mps/ (MPS: fishway.json, series.csv, summary.json, pictures/, frames.pvd for ParaView)"; \
@@ -85,6 +85,19 @@ vof_convergence: $(STAMP) openfoam
 	$(PY) -m openfoam_cases run results/$(CASE)/vof_fine.new --np $(VOF_NP)
 	rm -rf results/$(CASE)/vof_fine; mv results/$(CASE)/vof_fine.new results/$(CASE)/vof_fine
 	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "converges and $(CASE)"
+
+# The cascade cross-check of the periodic pool (issue 4): 5 pools in a row with an inflow equal to
+# results/CASE/vof's discharge and a free overfall (results/CASE/vof_cascade), then the test that the
+# middle pool's mean surface and discharge match the periodic pool's.  Run after make CASE.
+vof_cascade: $(STAMP) openfoam
+	@if [ ! -f results/$(CASE)/vof_cascade.new/case.json ]; then \
+	  rm -rf results/$(CASE)/vof_cascade.new; \
+	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --cascade 5 --match results/$(CASE)/vof \
+	    --out results/$(CASE)/vof_cascade.new; \
+	fi
+	$(PY) -m openfoam_cases run results/$(CASE)/vof_cascade.new
+	rm -rf results/$(CASE)/vof_cascade; mv results/$(CASE)/vof_cascade.new results/$(CASE)/vof_cascade
+	MPS_RESULTS=results $(PY) -m pytest -q -s -m validation tests/test_validation_results.py -k "cascade and $(CASE)"
 
 dam_break: $(STAMP)
 	$(PY) -m mps run scenes/dam_break.toml --out results/dam_break.new

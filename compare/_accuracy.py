@@ -33,7 +33,8 @@ A = 0.146
 DAM_BREAK_END = 0.28
 """s: T = 3.24, just past the last compared point T = 3 (the front reaches the far wall at T ~ 3.3)."""
 THRESHOLDS = (0.05, 0.02)
-"""Front RMS errors (in a) for the headline: at what wall time each solver first reaches them."""
+"""Relative front errors (RMS of (Z_sim - Z_measured) / Z_measured, T <= 3) for the headline: the
+least wall time at which each solver reached them."""
 
 
 def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[Case]:
@@ -83,6 +84,20 @@ def observed_orders(h: list[float], e: list[float]) -> list[float | None]:
     for (h1, e1), (h2, e2) in zip(pairs, pairs[1:], strict=False):
         ok = all(v is not None and math.isfinite(v) for v in (e1, e2)) and e1 > e2 > 0 and h1 > h2
         out.append(math.log(e1 / e2) / math.log(h1 / h2) if ok else None)
+    return out
+
+
+def relative_front_errors(r: dict) -> dict:
+    """RMS of (Z_sim - Z_measured) / Z_measured over T <= 3, raw and shifted: the error as a share
+    of the distance the front has run (the headline's "5 %" and "2 %")."""
+    from mps._validation import RELEASE_SHIFT_T, front_error
+
+    t, x = np.asarray(r["front_t"]), np.asarray(r["front_Z"]) * A
+    out = {}
+    for kind, shift in (("raw", 0.0), ("shifted", RELEASE_SHIFT_T)):
+        e = front_error(t, x, A, shift=shift)
+        zs, zm = np.asarray(e["Z_sim"]), np.asarray(e["Z_measured"])
+        out[kind] = float(np.sqrt(np.mean(((zs - zm) / zm) ** 2))) if len(zm) else math.nan
     return out
 
 
@@ -145,16 +160,18 @@ def analyse(results: list[dict]) -> dict:
         finest = rs[-1]
         rows = []
         for r in rs:
+            rel = relative_front_errors(r)
             rows.append({"id": r["id"], "label": r["case"]["label"], "resolution": r["case"]["resolution"],
                          "wall_time_s": r["wall_time_s"], "size": r.get("particles") or r.get("cells"),
                          "front_rms_raw": r["front_error_rms_a"], "front_rms_shifted": r["front_error_rms_a_shifted"],
+                         "front_rel_raw": rel["raw"], "front_rel_shifted": rel["shifted"],
                          "front_vs_finest": front_difference(r, finest) if r is not finest else None})
         h = [x["resolution"] for x in rows[:-1]]
         rows_order = observed_orders(h, [x["front_vs_finest"] for x in rows[:-1]])
         headline = {}
         for thr in THRESHOLDS:
             for kind in ("raw", "shifted"):
-                hit = [x for x in rows if x[f"front_rms_{kind}"] <= thr]
+                hit = [x for x in rows if x[f"front_rel_{kind}"] <= thr]
                 best = min(hit, key=lambda x: x["wall_time_s"]) if hit else None
                 headline[f"{kind}_{thr:g}"] = ({"wall_time_s": best["wall_time_s"], "label": best["label"]}
                                                if best else None)
@@ -233,17 +250,20 @@ def report_markdown(an: dict, meta: dict) -> str:
           "Error: RMS of Z(T) = front / a against the measured surge front for T <= 3 (in units of the "
           f"column width a = {A} m), raw and with the fixed release shift T -> T + {meta['release_shift']} "
           "(stated in advance, validation/README.md); 'vs finest': RMS of Z(T) against the same solver's "
-          "finest run.", "", "![dam break](dam_break_error_vs_time.png)", ""]
+          "finest run; 'relative': RMS of (Z_sim - Z_measured) / Z_measured.", "",
+          "![dam break](dam_break_error_vs_time.png)", ""]
     for solver, d in an["dam_break"].items():
-        L += [f"### {solver}", "", "| resolution | size | wall (s) | RMS raw (a) | RMS shifted (a) | vs finest (a) |",
-              "|---|---:|---:|---:|---:|---:|"]
+        L += [f"### {solver}", "",
+              "| resolution | size | wall (s) | RMS raw (a) | RMS shifted (a) | relative raw | relative shifted "
+              "| vs finest (a) |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
         L += [f"| {r['label']} | {r['size']} | {_f(r['wall_time_s'])} | {_f(r['front_rms_raw'])} | "
-              f"{_f(r['front_rms_shifted'])} | {_f(r['front_vs_finest'])} |" for r in d["rows"]]
+              f"{_f(r['front_rms_shifted'])} | {_f(r['front_rel_raw'])} | {_f(r['front_rel_shifted'])} | "
+              f"{_f(r['front_vs_finest'])} |" for r in d["rows"]]
         L += ["", "Observed order against the finest run: "
               + ", ".join(_f(p, 2) for p in d["order_vs_finest"]) if d["order_vs_finest"] else "", ""]
         hl = d["headline"]
-        L += ["Reaches (first measured point, least wall time): "
-              + "; ".join(f"{k.replace('_', ' ')} a: "
+        L += ["Relative front error reached (least wall time of the points that reach it): "
+              + "; ".join(f"{k.split('_')[0]} {100 * float(k.split('_')[1]):g} %: "
                           + (f"{_f(v['wall_time_s'])} s ({v['label']})" if v else "not reached")
                           for k, v in hl.items()), ""]
     if an.get("options"):
@@ -299,16 +319,16 @@ def pictures(an: dict, out: Path) -> None:
         for solver, d in an["dam_break"].items():
             for kind, ls in (("raw", "-"), ("shifted", "--")):
                 t = [r["wall_time_s"] for r in d["rows"]]
-                e = [r[f"front_rms_{kind}"] for r in d["rows"]]
+                e = [r[f"front_rel_{kind}"] for r in d["rows"]]
                 ax.loglog(t, e, ls, marker=marks[solver], label=f"{solver}, {kind}")
                 if kind == "raw":
                     for r in d["rows"]:
-                        ax.annotate(r["label"], (r["wall_time_s"], r["front_rms_raw"]), fontsize=7,
+                        ax.annotate(r["label"], (r["wall_time_s"], r["front_rel_raw"]), fontsize=7,
                                     textcoords="offset points", xytext=(3, 3))
-        for thr in THRESHOLDS:
+        for thr in THRESHOLDS:  # the headline's 5 % and 2 %
             ax.axhline(thr, color="0.6", lw=0.8, ls=":")
         ax.set_xlabel("wall time (s, one core)")
-        ax.set_ylabel("front RMS error, T <= 3 (a)")
+        ax.set_ylabel("relative front error, RMS over T <= 3")
         ax.set_title("Dam break: error against Martin & Moyce vs cost")
         ax.legend(fontsize=8)
         fig.tight_layout()

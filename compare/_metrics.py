@@ -78,3 +78,22 @@ def relative_difference(a: float, b: float) -> float:
     """|a - b| / mean(|a|, |b|)."""
     m = 0.5 * (abs(a) + abs(b))
     return abs(a - b) / m if m > 0 else 0.0
+
+
+def cross_section_profiles(grid, means: dict, stations, u_ref: float) -> dict:
+    """Time-mean u(y) of each field in ``means`` ({name: (m, 2) on ``grid``}) in the grid column
+    nearest to each station x, and the RMS difference of the two over the nodes both call water,
+    divided by u_ref: {x: {"y", name..., "rms_over_u_ref", "nodes"}}."""
+    xc, yc = grid.axes
+    nx, ny = grid.shape
+    (na, ua), (nb, ub) = means.items()
+    out = {}
+    for x in stations:
+        i = int(np.argmin(np.abs(xc - x)))
+        a = ua.reshape(nx, ny, 2)[i, :, 0]
+        b = ub.reshape(nx, ny, 2)[i, :, 0]
+        both = np.isfinite(a) & np.isfinite(b)
+        rms = float(np.sqrt(np.mean((a[both] - b[both]) ** 2)) / u_ref) if both.any() and u_ref > 0 else math.nan
+        out[float(xc[i])] = {"y": yc.tolist(), na: a.tolist(), nb: b.tolist(), "rms_over_u_ref": rms,
+                             "nodes": int(both.sum())}
+    return out

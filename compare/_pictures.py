@@ -67,6 +67,28 @@ def mean_fields(grid, means: dict, fw, path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def velocity_profiles(profiles: dict, path: Path, title: str) -> None:
+    """Time-mean u(y) of both solvers at the cross-section stations (``compare._metrics.
+    cross_section_profiles``): one panel per station."""
+    plt = _pyplot()
+    stations = list(profiles)
+    fig, axes = plt.subplots(1, len(stations), figsize=(3.2 * len(stations), 4.0), sharey=True, squeeze=False)
+    for ax, x in zip(axes[0], stations, strict=True):
+        p = profiles[x]
+        for name in ("mps", "interFoam"):
+            ax.plot(p[name], p["y"], ".-", color=COLOURS[name], label=name)
+        ax.axvline(0.0, color="0.7", lw=0.8)
+        ax.set_title(f"x = {x:.3g} m", fontsize=9)
+        ax.set_xlabel("time-mean u (m/s)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    axes[0][0].set_ylabel("y above the floor (m)", fontsize=8)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(f"{title}: time-mean streamwise velocity across the pool", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
 def surfaces(results: dict, fw, path: Path, title: str) -> None:
     """Time-mean surface eta(x) of each solver with +- one standard deviation."""
     plt = _pyplot()

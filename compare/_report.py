@@ -23,6 +23,7 @@ from mps._scene import load_scene
 from . import _pictures as pics
 from ._grid import Grid, TimeMeanOnGrid
 from ._metrics import (
+    cross_section_profiles,
     dips_then_peaks,
     relative_difference,
     scalar_difference,
@@ -118,6 +119,9 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
     u_ref = 0.5 * (results["mps"]["u_crest"] + results["interFoam"]["u_crest"])
     vel = velocity_difference(means["mps"], means["interFoam"], u_ref)
     fluct = scalar_difference(fields["mps"].fluctuation(), fields["interFoam"].fluctuation(), u_ref)
+    # Cross sections at a quarter, half and three quarters of the pool (the weir excluded).
+    stations = [f * (L - tw) for f in (0.25, 0.5, 0.75)]
+    profiles = cross_section_profiles(grid, means, stations, u_ref)
 
     # Surfaces on the stations of the coarser profile (the finer one interpolated linearly).
     xs = {n: np.asarray(r["surface_x"], float) for n, r in results.items()}
@@ -145,6 +149,8 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "velocity_fluctuation_rms_over_u_crest": _metric(fluct["rms_difference"]),
         "velocity_fluctuation_correlation": _metric(fluct["correlation"]),
     }
+    for x, p in profiles.items():
+        metrics[f"u_profile_rms_over_u_crest_x{x:.3f}"] = _metric(p["rms_over_u_ref"], nodes=p["nodes"], unit="")
     for n in ("mps", "interFoam"):
         r = results[n]
         metrics[f"q_spread_1s_{n}"] = _metric(r["q_spread_1s"], unit="m^2/s")
@@ -175,6 +181,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         pics.velocity_side_by_side(pairs, fw, pdir / "velocity_side_by_side.png", title)
     pics.mean_fields(grid, means, fw, pdir / "mean_velocity.png", title)
     pics.surfaces(results, fw, pdir / "surface.png", title)
+    pics.velocity_profiles({x: p for x, p in profiles.items()}, pdir / "velocity_profiles.png", title)
     pics.discharges(series, results, pdir / "discharge.png", title)
     wall["comparison_s"] = time.perf_counter() - start
 
@@ -191,6 +198,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
                        "mps_particles": mps_summary.get("particles", {}).get("fluid"),
                        "interFoam_cells": results["interFoam"].get("cells")},
         "wall_time": wall,
+        "cross_sections": profiles,
         "metrics": metrics,
         "passed": all(m["pass"] for m in metrics.values() if m["pass"] is not None),
     }
@@ -285,6 +293,8 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
         lines += ["Instantaneous velocity at matched times:", "", "![velocity](pictures/velocity_side_by_side.png)", ""]
     lines += ["Time-mean velocity on the common grid and the magnitude of the difference:", "",
               "![mean velocity](pictures/mean_velocity.png)", "",
+              "Time-mean streamwise velocity across the pool at a quarter, half and three quarters of it:", "",
+              "![profiles](pictures/velocity_profiles.png)", "",
               "Free surface (time mean, band +- 1 std):", "", "![surface](pictures/surface.png)", "",
               "Discharge over the crest:", "", "![discharge](pictures/discharge.png)", "",
               "## How it is measured", "",

@@ -20,6 +20,11 @@ def main(argv: list[str] | None = None) -> int:
     b.add_argument("--out", required=True, help="new case folder (outside the source tree, e.g. results/...)")
     b.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="override a scene value")
     b.add_argument("--end-time", type=float, default=None, help="simulated time (s) instead of run.end_time")
+    b.add_argument("--cascade", type=int, default=None, metavar="N",
+                   help="the cross-check: N >= 5 pools in a row with an inflow and a free overfall")
+    b.add_argument("--inflow", type=float, default=None, help="cascade inflow per unit width (m^2/s)")
+    b.add_argument("--match", default=None, metavar="PERIODIC_CASE",
+                   help="cascade: take the inflow from this finished periodic case and check against it")
     r = sub.add_parser("run", help="run (or resume) a case and write summary.json")
     r.add_argument("case")
     r.add_argument("--np", type=int, default=1, help="MPI ranks (decomposePar, method simple)")
@@ -29,7 +34,16 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     try:
         if a.cmd == "build":
-            out = build_case(a.scene, a.dx, a.out, a.set, a.end_time)
+            if a.cascade is not None:
+                from ._build import load_fishway_scene
+                from ._cascade import build_cascade_case
+
+                out = build_cascade_case(load_fishway_scene(a.scene, a.set), a.dx, a.out, a.cascade, a.inflow,
+                                         a.end_time, a.match)
+            elif a.inflow is not None or a.match is not None:
+                raise CaseError("--inflow/--match: only with --cascade N")
+            else:
+                out = build_case(a.scene, a.dx, a.out, a.set, a.end_time)
             print(f"case written to {out} (checkMesh passed); run it with: python -m openfoam_cases run {out}")
         elif a.cmd == "run":
             from ._run import run_case
@@ -39,10 +53,12 @@ def main(argv: list[str] | None = None) -> int:
                   "(open case.foam in ParaView)")
         else:
             from ._build import read_case_info
+            from ._cascade import summarise_cascade
             from ._results import summarise
             from ._tank import summarise_tank
 
-            (summarise_tank if read_case_info(a.case).get("kind") == "tank" else summarise)(a.case)
+            kind = read_case_info(a.case).get("kind")
+            {"tank": summarise_tank, "cascade": summarise_cascade}.get(kind, summarise)(a.case)
     except (CaseError, FoamError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -139,6 +139,19 @@ def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) ->
 
     case = Path(case)
     info = read_case_info(case)
+    if info.get("kind") == "cascade":
+        from ._cascade import summarise_cascade
+
+        if np != 1:
+            raise CaseError("--np: the cascade case runs on one rank")
+        t0 = latest_time(case)
+        if t0 < info["end_time"] - 1e-9:
+            start = time.perf_counter()
+            try:
+                _interfoam(case, 1, t0, info["end_time"], progress)
+            finally:
+                _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
+        return summarise_cascade(case, log=log)
     if info.get("kind") == "tank":
         from ._tank import run_tank_case
 

@@ -178,3 +178,19 @@ def test_comparison_refuses_runs_of_different_pools(compared, tmp_path):
     (other / "scene.toml").write_text(text)
     with pytest.raises(CompareError, match="fishway.fill_depth"):
         compare_runs(root / "mps", other, tmp_path / "out", log=lambda *a: None)
+
+
+def test_cross_section_profiles_known_offset():
+    # Two fields on a grid differing by 0.1 m/s in u everywhere: every station's RMS is 0.1 / u_ref,
+    # taken in the grid column nearest the station.
+    from compare._metrics import cross_section_profiles
+
+    grid = Grid(0.0, 0.4, 0.0, 0.2, 0.02)
+    n = len(grid.nodes)
+    ua = np.column_stack([grid.nodes[:, 1], np.zeros(n)])  # u = y: a shear profile
+    ub = ua + np.array([0.1, 0.0])
+    p = cross_section_profiles(grid, {"mps": ua, "interFoam": ub}, [0.104, 0.296], u_ref=0.5)
+    assert list(p) == pytest.approx([0.11, 0.29])  # the nearest node columns
+    for prof in p.values():
+        assert prof["rms_over_u_ref"] == pytest.approx(0.2)
+        assert prof["mps"] == pytest.approx(prof["y"])

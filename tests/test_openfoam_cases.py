@@ -17,6 +17,8 @@ from hypothesis import strategies as st
 
 from mps._scene import Rectangle
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
+from openfoam_cases._build import load_fishway_scene
+from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case
 from openfoam_cases._mesh import initial_alpha
 from openfoam_cases._tank import covered_fraction, first_crossing
 
@@ -310,3 +312,44 @@ def test_mps_refuses_a_closure_it_does_not_have():
         Simulation(scene("plunging", 'effects.turbulence={model="k_omega_sst"}'))
     with pytest.raises(SceneError, match="effects.turbulence.model"):
         scene("plunging", 'effects.turbulence={model="k_epsilon"}')
+
+
+# ---------------------------------------------------------------------------------------------
+# The cascade cross-check (issue 4 item 6).
+
+
+def test_cascade_mesh_is_the_pools_in_a_row():
+    fw = scene("plunging").fishway
+    dx, n = 0.01, 5
+    m = CascadeMesh.of(fw, dx, n)
+    L, t, P, D, top = fw.pool_length, fw.weir_thickness, fw.weir_height, fw.drop, m.top
+    assert top == PoolMesh.of(fw, dx).top  # every pool has the periodic pool's air
+    expected = sum(round((L - t) / dx) * round((top + i * D) / dx)            # water column of pool i
+                   + round(t / dx) * round((top - P + i * D) / dx) for i in range(n))  # over its weir
+    expected += round(OUTFALL / dx) * round((top + n * D) / dx)               # the outfall chamber
+    assert m.n_cells == expected
+    patches = dict(m.block_mesh_dict()["boundary"])
+    # The inlet is pool 0's upstream face above the crest of the pool before it (P + Delta).
+    assert len(patches["inlet"]["faces"]) == len([y for y in m.y_levels if y >= P + D - 1e-12]) - 1
+
+
+@pytest.mark.parametrize("pools", [4, 0])
+def test_cascade_refuses_too_few_pools(pools):
+    with pytest.raises(CaseError, match="--cascade"):
+        CascadeMesh.of(scene("plunging").fishway, 0.01, pools)
+
+
+@needs_foam
+def test_cascade_case_runs_and_reports_each_pool(tmp_path):
+    # 0.3 s of the 5-pool cascade fed with a known inflow: the case runs, every crest has a flux
+    # series and the summary measures the middle pool (the physics check is make-free: README).
+    sc = load_fishway_scene(SCENES / "plunging.toml", ["fishway.developed_from=0.1"])
+    c = build_cascade_case(sc, 0.01, tmp_path / "cascade", 5, inflow=0.02, end_time=0.3)
+    info = json.loads((c / "case.json").read_text())
+    assert info["kind"] == "cascade" and info["cells"] == info["cells_expected"]
+    r = subprocess.run([sys.executable, "-m", "openfoam_cases", "run", str(c), "--no-progress"],
+                       capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    s = json.loads((c / "summary.json").read_text())
+    assert len(s["q_crest_per_pool"]) == 5 and all(math.isfinite(q) for q in s["q_crest_per_pool"])
+    assert s["middle_pool"] == 2 and np.isfinite(s["surface_mean"]).sum() > 10
