@@ -284,7 +284,7 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
         tab = read_dat(case, f"crest{i}")
         t, vol = cumulative(tab, 1)
         tb = float(t[-1])
-        if tb - ta < 2 * info["output_interval"]:
+        if tb - ta < 2 * info["output_interval"] - 1e-9:
             raise CaseError(f"{case}: the run ended at {tb:g} s, too soon after fishway.developed_from = {ta:g} s")
         q.append((float(np.interp(tb, t, vol)) - float(np.interp(ta, t, vol))) / dz / (tb - ta))
     mid = info["pools"] // 2

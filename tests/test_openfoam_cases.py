@@ -92,9 +92,9 @@ def test_tank_cell_size_that_does_not_fit_names_the_key(tmp_path):
 
 
 @settings(max_examples=50, deadline=None)
-@given(st.floats(0.0, 0.3), st.floats(0.01, 0.3), st.floats(0.0, 0.3), st.floats(0.01, 0.4))
+@given(st.floats(0.0, 0.28), st.floats(0.01, 0.3), st.floats(0.0, 0.3), st.floats(0.01, 0.4))
 def test_tank_fill_covers_the_scene_water_exactly(x0, w, y0, h):
-    # Any rectangle inside the tank, cut anywhere by the cells: the water area is the rectangle's.
+    # Any rectangle inside the 0.584 m x 0.73 m tank, cut anywhere by the cells: its area exactly.
     dx = 0.0146
     xc, yc = np.arange(dx / 2, 0.584, dx), np.arange(dx / 2, 0.73, dx)
     X, Y = np.meshgrid(xc, yc, indexing="ij")
