@@ -241,7 +241,9 @@ def report_markdown(an: dict, meta: dict) -> str:
          f"Machine: {meta['machine']}.  Each case ran alone on one core: MPS with {meta['threads']} numba "
          f"thread, interFoam serial (one rank); {meta['workers']} cases at a time.  Wall time: MPS the run's own "
          "(after an untimed first step that keeps the numba compile out), interFoam the solver's (meshing "
-         "excluded).  Every point below was run; none is extrapolated.", ""]
+         "excluded).  Every point below was run; none is extrapolated."
+         + (f"  The cases ran within {meta['sweep_span_s'] / 60:.0f} minutes, {meta['cases_elapsed_sum_s'] / 60:.0f} "
+            "core-minutes in all (meshing and analysis included)." if meta.get("sweep_span_s") else ""), ""]
     if an["failed"]:
         L += ["## Cases that failed", "", "| case | error |", "|---|---|"]
         L += [f"| {f['id']} | {f['error']} |" for f in an["failed"]]
