@@ -4,7 +4,7 @@ The periodic pool stands for one pool of a long fishway.  The check: the same po
 (N >= 5), each a step Delta lower than the one before, fed at the top with the discharge the
 periodic pool carried, ending in a free overfall.  Far from both ends the cascade's pools must look
 like the periodic one: the middle pool's mean surface profile within the temporal scatter of the
-two, and its crest discharge equal to the inflow.
+two, and its crest discharge equal to the inflow (measured at the inlet: the water that entered).
 
 Geometry (global x from the first pool's upstream wall, y from the first pool's floor; the flow
 runs in +x and gravity is the scene's, not split: the steps make the slope):
@@ -228,6 +228,10 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
             "type": "surfaceFieldValue", "libs": ["fieldFunctionObjects"], "writeControl": "timeStep",
             "writeInterval": 1, "log": False, "writeFields": False, "regionType": "faceZone",
             "name": f"crest{i}", "operation": "sum", "fields": ["alphaPhi0.water"]}
+    functions["inflow"] = {  # the water that actually enters (the imposed rate is of the mixture)
+        "type": "surfaceFieldValue", "libs": ["fieldFunctionObjects"], "writeControl": "timeStep",
+        "writeInterval": 1, "log": False, "writeFields": False, "regionType": "patch", "name": "inlet",
+        "operation": "sum", "fields": ["alphaPhi0.water"]}
     cd["functions"] = functions
     FoamFile(case / "system" / "topoSetDict")["actions"] = actions
     (case / "case.foam").write_text("")
@@ -287,6 +291,9 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
         if tb - ta < 2 * info["output_interval"] - 1e-9:
             raise CaseError(f"{case}: the run ended at {tb:g} s, too soon after fishway.developed_from = {ta:g} s")
         q.append((float(np.interp(tb, t, vol)) - float(np.interp(ta, t, vol))) / dz / (tb - ta))
+    tab = read_dat(case, "inflow")  # into the domain: the flux is negative (outward normal)
+    t, vol = cumulative(tab, 1)
+    q_in = -(float(np.interp(tb, t, vol)) - float(np.interp(ta, t, vol))) / dz / (tb - ta)
     mid = info["pools"] // 2
     bins = np.arange(0.0, L + 1e-9, 2 * d0)
     xb = 0.5 * (bins[1:] + bins[:-1])
@@ -305,7 +312,7 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
         "scene": scene.name, "solver": "interFoam", "kind": KIND, "dx": info["dx"], "cells": info["cells"],
         "pools": info["pools"], "inflow": info["inflow"], "developed_period_s": [ta, tb],
         "wall_time_s": info["wall_time_s"], "q_crest_per_pool": q, "middle_pool": mid,
-        "middle_pool_q_over_inflow": q[mid] / info["inflow"],
+        "inflow_measured": q_in, "middle_pool_q_over_inflow": q[mid] / q_in,
         "surface_x": xb.tolist(), "surface_mean": eta_mean.tolist(), "surface_std": eta_std.tolist(),
     }
     if info.get("periodic_case"):
@@ -313,7 +320,8 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
                                          fw)
     write_json(case / "summary.json", summary)
     c = summary.get("check")
-    log(f"cascade of {info['pools']} pools (inflow {info['inflow']:.4g} m^2/s): crest q per pool "
+    log(f"cascade of {info['pools']} pools (inflow {info['inflow']:.4g} m^2/s set, {q_in:.4g} measured): "
+        "crest q per pool "
         + ", ".join(f"{v:.4g}" for v in q)
         + (f"; middle pool against the periodic pool: surface RMS {c['surface_rms']:.4f} m against scatter "
            f"{c['scatter_rms']:.4f} m, {100 * c['within_scatter']:.0f} % of stations within it" if c else ""))
@@ -339,5 +347,6 @@ def cascade_check(cascade: dict, periodic: dict, fw) -> dict:
         "within_scatter": float(np.mean(np.abs(diff) <= scatter)),
         "agrees": bool(np.sqrt(np.mean(diff**2)) <= np.sqrt(np.mean(scatter**2))),
         "periodic_q": periodic["q_crest"],
+        "inflow_over_periodic_q": cascade["inflow_measured"] / periodic["q_crest"],
         "middle_pool_q": cascade["q_crest_per_pool"][cascade["middle_pool"]],
     }
