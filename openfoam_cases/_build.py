@@ -8,10 +8,7 @@ is copied from the plain case files in ``openfoam_cases/template``.
 from __future__ import annotations
 
 import json
-import math
-import os
 import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -19,10 +16,9 @@ from foamlib import FoamFieldFile, FoamFile
 
 from mps._scene import Scene, SceneError, dump_toml, load_scene, scene_file_tree
 
-from ._foam import foam_run, require_openfoam
+from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
 from ._mesh import CaseError, PoolMesh, initial_alpha, split_gravity
 
-TEMPLATE = Path(__file__).parent / "template"
 CLOSURES = Path(__file__).parent / "closures"
 """Extra fields of the turbulence closures, copied only when the scene declares one."""
 CASE_INFO = "case.json"
@@ -58,22 +54,8 @@ def build_case(scene_path: str | Path, dx: float, out: str | Path, overrides=(),
     scene = load_fishway_scene(scene_path, overrides)
     fw = scene.fishway
     mesh = PoolMesh.of(fw, dx)
-    if end_time is not None and not (end_time > 0 and math.isfinite(end_time)):
-        raise CaseError(f"--end-time: must be a positive number of seconds, got {end_time!r}")
-    out = Path(out)
-    if out.exists():
-        raise CaseError(f"--out: {out} exists; choose a new folder (a finished case is never overwritten)")
-    require_openfoam()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        case = tmp / "case"
-        shutil.copytree(TEMPLATE, case)
-        _write_case(case, scene, mesh, end_time)
-        os.replace(case, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    check_end_time(end_time)
+    return write_case_atomically(out, lambda case: _write_case(case, scene, mesh, end_time))
 
 
 def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None) -> None:
@@ -85,10 +67,7 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     bm = FoamFile(case / "system" / "blockMeshDict")
     for k, v in mesh.block_mesh_dict().items():
         bm[k] = v
-    FoamFile(case / "constant" / "g")["value"] = [float(g_perp[0]), float(g_perp[1]), 0.0]
-    tp = FoamFile(case / "constant" / "transportProperties")
-    tp["water", "nu"] = float(scene.fluid.kinematic_viscosity)
-    tp["water", "rho"] = float(scene.fluid.density)
+    write_fluid(case, scene, g_perp)
 
     turb = scene.effects.turbulence
     if turb is not None and turb.model == "smagorinsky":
@@ -121,18 +100,7 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     (case / "case.foam").write_text("")  # for ParaView's OpenFOAM reader
     (case / "scene.toml").write_text(dump_toml(scene_file_tree(scene)))
 
-    foam_run(["blockMesh"], case, "blockMesh")
-    foam_run(["checkMesh"], case, "checkMesh")
-    check = (case / "log.checkMesh").read_text(errors="replace")
-    if "Mesh OK." not in check:
-        raise CaseError(f"{case}: checkMesh did not pass; see {case / 'log.checkMesh'}")
-    foam_run(["topoSet"], case, "topoSet")
-    foam_run(["postProcess", "-func", "writeCellCentres", "-time", "0"], case, "writeCellCentres")
-    centres = cell_centres(case)
-    for extra in ("Cx", "Cy", "Cz", "V"):
-        (case / "0" / extra).unlink(missing_ok=True)
-    (case / "constant" / "C").write_bytes((case / "0" / "C").read_bytes())
-    (case / "0" / "C").unlink()
+    centres = mesh_and_centres(case)
     alpha = initial_alpha(centres, fw.fill_depth, dx)
     FoamFieldFile(case / "0" / "alpha.water").internal_field = alpha
 

@@ -29,9 +29,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +39,7 @@ from foamlib import FoamFieldFile, FoamFile
 from mps._output import write_json
 from mps._scene import Scene, dump_toml, scene_file_tree
 
-from ._foam import foam_run, require_openfoam
+from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
 from ._mesh import CaseError, PoolMesh, _cells, initial_alpha
 
 OUTFALL = 0.2
@@ -174,24 +171,10 @@ def build_cascade_case(scene: Scene, dx: float, out: str | Path, pools: int, inf
         raise CaseError(f"--inflow: the discharge per unit width must be a positive number of m^2/s, got {inflow!r}")
     if scene.effects.turbulence is not None:
         raise CaseError("effects.turbulence: the cascade check is built for the laminar reference only")
-    out = Path(out)
-    if out.exists():
-        raise CaseError(f"--out: {out} exists; choose a new folder (a finished case is never overwritten)")
-    require_openfoam()
-    from ._build import TEMPLATE
-
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        case = tmp / "case"
-        shutil.copytree(TEMPLATE, case)
-        (case / "0" / "URef").unlink()
-        (case / "system" / "fvOptions").unlink()  # full gravity: the steps make the slope
-        _write(case, scene, mesh, inflow, end_time, periodic_case)
-        os.replace(case, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    check_end_time(end_time)
+    # Full gravity, no split: the steps make the slope.
+    return write_case_atomically(out, lambda case: _write(case, scene, mesh, inflow, end_time, periodic_case),
+                                 split_gravity=False)
 
 
 def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time, periodic_case) -> None:
@@ -200,16 +183,13 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     for k, val in mesh.block_mesh_dict().items():
         bm[k] = val
     g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
-    FoamFile(case / "constant" / "g")["value"] = [float(g[0]), float(g[1]), 0.0]
-    tp = FoamFile(case / "constant" / "transportProperties")
-    tp["water", "nu"] = float(scene.fluid.kinematic_viscosity)
-    tp["water", "rho"] = float(scene.fluid.density)
+    write_fluid(case, scene, g)
     FoamFieldFile(case / "0" / "U")["boundaryField", "inlet", "flowRate"] = float(inflow * dx)  # m^3/s: dz = dx
 
     t_end = float(end_time if end_time is not None else scene.run.end_time)
     cd = FoamFile(case / "system" / "controlDict")
     cd["endTime"] = t_end
-    cd["writeInterval"] = 1.0
+    cd["writeInterval"] = t_end / math.ceil(t_end)  # restart points about 1 s apart, the end time one of them
     cd["functions", "freeSurface", "writeInterval"] = float(scene.run.output_interval)
     functions = dict(cd["functions"])
     for name in ("readURef", "crest", "crestDepth", "midPool"):
@@ -237,15 +217,7 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     (case / "case.foam").write_text("")
     (case / "scene.toml").write_text(dump_toml(scene_file_tree(scene)))
 
-    foam_run(["blockMesh"], case, "blockMesh")
-    foam_run(["checkMesh"], case, "checkMesh")
-    if "Mesh OK." not in (case / "log.checkMesh").read_text(errors="replace"):
-        raise CaseError(f"{case}: checkMesh did not pass; see {case / 'log.checkMesh'}")
-    foam_run(["topoSet"], case, "topoSet")
-    foam_run(["postProcess", "-func", "writeCellCentres", "-time", "0"], case, "writeCellCentres")
-    centres = np.asarray(FoamFieldFile(case / "0" / "C").internal_field, float)[:, :2]
-    for extra in ("Cx", "Cy", "Cz", "V", "C"):
-        (case / "0" / extra).unlink(missing_ok=True)
+    centres = mesh_and_centres(case)
     # Each pool still at the periodic fill over its own floor; the outfall dry.
     pool = np.floor(centres[:, 0] / L).astype(int)
     over_floor = centres.copy()

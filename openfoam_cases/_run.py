@@ -132,6 +132,21 @@ def _interfoam(case: Path, n: int, t0: float, t_end: float, progress: bool) -> N
         raise FoamError(f"interFoam failed in {case} (exit {rc}); {log}:\n{log_tail(log)}")
 
 
+def run_serial_to_end(case: Path, info: dict, progress: bool) -> dict:
+    """interFoam on one rank from the latest time to the end time (the case's wall time kept in
+    case.json); raises if it stops short.  Returns the updated case info."""
+    t0 = latest_time(case)
+    if t0 < info["end_time"] - 1e-9:
+        start = time.perf_counter()
+        try:
+            _interfoam(case, 1, t0, info["end_time"], progress)
+        finally:
+            info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
+    if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
+        raise FoamError(f"{case}: the run stopped at t = {latest_time(case):g} s before {info['end_time']:g} s")
+    return info
+
+
 def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) -> dict:
     """Run (or resume) the case to its end time, reconstruct a parallel run and write
     ``summary.json`` and ``series.csv``; returns the summary."""
@@ -139,25 +154,16 @@ def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) ->
 
     case = Path(case)
     info = read_case_info(case)
-    if info.get("kind") == "cascade":
+    kind = info.get("kind")
+    if kind in ("cascade", "tank"):  # small cases: one stage, one rank
         from ._cascade import summarise_cascade
+        from ._tank import summarise_tank
 
         if np != 1:
-            raise CaseError("--np: the cascade case runs on one rank")
-        t0 = latest_time(case)
-        if t0 < info["end_time"] - 1e-9:
-            start = time.perf_counter()
-            try:
-                _interfoam(case, 1, t0, info["end_time"], progress)
-            finally:
-                _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
-        return summarise_cascade(case, log=log)
-    if info.get("kind") == "tank":
-        from ._tank import run_tank_case
-
-        if np != 1:
-            raise CaseError("--np: a tank case runs on one rank (it is small)")
-        return run_tank_case(case, progress=progress, log=log)
+            raise CaseError(f"--np: a {kind} case runs on one rank")
+        require_openfoam()
+        run_serial_to_end(case, info, progress)
+        return (summarise_cascade if kind == "cascade" else summarise_tank)(case, log=log)
     if not isinstance(np, int) or np < 1:
         raise CaseError(f"--np: the number of MPI ranks must be a whole number >= 1, got {np!r}")
     require_openfoam()

@@ -21,10 +21,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -34,10 +30,10 @@ from mps._output import atomic_write, write_csv
 from mps._scene import Scene, dump_toml, scene_file_tree
 from mps._validation import RELEASE_SHIFT_T, front_error
 
-from ._foam import FoamError, foam_run, require_openfoam, time_dirs
+from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._foam import FoamError, time_dirs
 from ._mesh import CaseError, _cells
 
-TEMPLATE = Path(__file__).parent / "template"
 TANK_TEMPLATE = Path(__file__).parent / "template_tank"
 CASE_INFO = "case.json"
 KIND = "tank"
@@ -59,25 +55,10 @@ def build_tank_case(scene: Scene, dx: float, out: str | Path, end_time: float | 
     tank = scene.geometry.tank
     nx = _cells(tank.length, dx, "geometry.tank.length")
     ny = _cells(tank.height, dx, "geometry.tank.height")
-    if end_time is not None and not (end_time > 0 and math.isfinite(end_time)):
-        raise CaseError(f"--end-time: must be a positive number of seconds, got {end_time!r}")
-    out = Path(out)
-    if out.exists():
-        raise CaseError(f"--out: {out} exists; choose a new folder (a finished case is never overwritten)")
-    require_openfoam()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        case = tmp / "case"
-        shutil.copytree(TEMPLATE, case)
-        (case / "0" / "URef").unlink()
-        (case / "system" / "fvOptions").unlink()  # no split gravity in a closed tank
-        shutil.copytree(TANK_TEMPLATE, case, dirs_exist_ok=True)
-        _write(case, scene, dx, nx, ny, end_time)
-        os.replace(case, out)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return out
+    check_end_time(end_time)
+    # No split gravity in a closed tank; the controlDict is the tank template's.
+    return write_case_atomically(out, lambda case: _write(case, scene, dx, nx, ny, end_time), split_gravity=False,
+                                 overlay=TANK_TEMPLATE)
 
 
 def _block_mesh(length: float, height: float, dx: float, nx: int, ny: int) -> dict:
@@ -114,10 +95,7 @@ def _write(case: Path, scene: Scene, dx: float, nx: int, ny: int, end_time: floa
     for k, val in _block_mesh(tank.length, tank.height, dx, nx, ny).items():
         bm[k] = val
     g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
-    FoamFile(case / "constant" / "g")["value"] = [float(g[0]), float(g[1]), 0.0]
-    tp = FoamFile(case / "constant" / "transportProperties")
-    tp["water", "nu"] = float(scene.fluid.kinematic_viscosity)
-    tp["water", "rho"] = float(scene.fluid.density)
+    write_fluid(case, scene, g)
 
     t_end = float(end_time if end_time is not None else scene.run.end_time)
     dt_out = float(scene.run.output_interval)
@@ -134,14 +112,7 @@ def _write(case: Path, scene: Scene, dx: float, nx: int, ny: int, end_time: floa
     (case / "case.foam").write_text("")
     (case / "scene.toml").write_text(dump_toml(scene_file_tree(scene)))
 
-    foam_run(["blockMesh"], case, "blockMesh")
-    foam_run(["checkMesh"], case, "checkMesh")
-    if "Mesh OK." not in (case / "log.checkMesh").read_text(errors="replace"):
-        raise CaseError(f"{case}: checkMesh did not pass; see {case / 'log.checkMesh'}")
-    foam_run(["postProcess", "-func", "writeCellCentres", "-time", "0"], case, "writeCellCentres")
-    centres = np.asarray(FoamFieldFile(case / "0" / "C").internal_field, float)[:, :2]
-    for extra in ("Cx", "Cy", "Cz", "V", "C"):
-        (case / "0" / extra).unlink(missing_ok=True)
+    centres = mesh_and_centres(case)
     alpha = covered_fraction(centres, dx, scene.geometry.fluid)
     FoamFieldFile(case / "0" / "alpha.water").internal_field = alpha
     # The t = 0 row by the same measure (the sets write from the first step on).
@@ -222,26 +193,6 @@ def _water_volume(case: Path) -> list[tuple[float, float]]:
                     parts = line.split()
                     out.append((float(parts[0]), float(parts[1])))
     return sorted(out)
-
-
-def run_tank_case(case: str | Path, progress: bool = True, log=print) -> dict:
-    """Run (or resume) a tank case to its end time; write summary.json (front error against
-    Martin & Moyce, raw and with the fixed release shift) and series.csv; returns the summary."""
-    from ._run import _interfoam, _update_info, latest_time
-
-    case = Path(case)
-    info = json.loads((case / CASE_INFO).read_text())
-    require_openfoam()
-    t0 = latest_time(case)
-    if t0 < info["end_time"] - 1e-9:
-        start = time.perf_counter()
-        try:
-            _interfoam(case, 1, t0, info["end_time"], progress)
-        finally:
-            info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
-    if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
-        raise FoamError(f"{case}: the run stopped at t = {latest_time(case):g} s before {info['end_time']:g} s")
-    return summarise_tank(case, log=log)
 
 
 def summarise_tank(case: str | Path, log=print) -> dict:
