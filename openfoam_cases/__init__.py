@@ -1,14 +1,18 @@
 """fishway-mps: the stock interFoam (VOF) reference of the periodic pool-and-weir fishway,
-generated from the same scene files as the MPS runs (OpenFOAM v1912, nothing compiled)."""
+generated from the same scene files as the MPS runs (OpenFOAM v1912, nothing compiled); also the
+closed dam-break tank of a tank scene and the N-pool cascade that cross-checks the periodic pool."""
 
 from ._build import build_case, load_fishway_scene, read_case_info
+from ._cascade import CascadeMesh, build_cascade_case
 from ._foam import FoamError, have_openfoam
 from ._mesh import CaseError, PoolMesh, split_gravity
 
 __all__ = [
+    "CascadeMesh",
     "CaseError",
     "FoamError",
     "PoolMesh",
+    "build_cascade_case",
     "build_case",
     "have_openfoam",
     "load_fishway_scene",
