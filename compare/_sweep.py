@@ -157,19 +157,13 @@ def _run_vof(case: Case, folder: Path) -> dict:
     if case.group in ("plunging", "streaming"):
         out.update(_fishway_measures(s))
     else:
-        rows = list(_csv(c / "series.csv"))
+        from ._report import _series
+
+        rows = _series(c / "series.csv")
         a = s["column_width"]
         out.update(front_error_rms_a=s["front_error_rms_a"], front_error_rms_a_shifted=s["front_error_rms_a_shifted"],
                    front_t=[r["t"] for r in rows], front_Z=[r["front_x"] / a for r in rows])
     return out
-
-
-def _csv(path: Path):
-    import csv
-
-    with open(path) as f:
-        for r in csv.DictReader(f):
-            yield {k: float(v) for k, v in r.items()}
 
 
 def execute(cases: list[Case], root: str | Path, workers: int | None = None, scheduler: str | None = None,
