@@ -702,10 +702,10 @@ def _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l
                     u_val, perm_r, perm_c, z, z_is_zero):
     """z += P A_c^-1 P^T (r - A z): the exact coarse correction of the current residual."""
     n = r.shape[0]
-    t = np.empty(n)
     if z_is_zero:
-        t[:] = r
+        t = r  # the residual itself: no product, no copy
     else:
+        t = np.empty(n)
         for row in prange(n):
             s = 0.0
             for q in range(indptr[row], indptr[row + 1]):
