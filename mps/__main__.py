@@ -1,5 +1,6 @@
-"""Command line: ``python -m mps run SCENE [--set k=v ...] --out DIR``, ``--resume DIR``, ``plan SCENE``
-and ``analyse DIR`` (fishway measurements and pictures)."""
+"""Command line: ``python -m mps run SCENE [--set k=v ...] --out DIR``, ``--resume DIR``, ``plan SCENE``,
+``analyse DIR`` (fishway measurements and pictures) and ``stability SCENE`` (growth rates of the step
+about water at rest)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,31 @@ import json
 import sys
 
 from ._scene import SceneError, load_scene
+
+
+def _stability(args) -> int:
+    from pathlib import Path
+
+    from ._output import write_json
+    from ._stability import probe
+
+    try:
+        scene = load_scene(args.scene, args.overrides)
+        from tqdm import tqdm
+
+        with tqdm(total=1, desc="jacobian", unit="col", file=sys.stderr, leave=False) as bar:
+            def tick(k, n):
+                bar.total = n
+                bar.update(k - bar.n)
+
+            report = probe(scene, settle_steps=args.settle_steps, n_modes=args.modes, progress=tick)
+    except (SceneError, FileNotFoundError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print("\n".join(report.lines()))
+    if args.out:
+        write_json(Path(args.out), report.as_dict())
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -25,7 +51,15 @@ def main(argv: list[str] | None = None) -> int:
     plan.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
     an = sub.add_parser("analyse", help="measure a fishway run (fishway.json, pictures/)")
     an.add_argument("run_dir")
+    st = sub.add_parser("stability", help="eigenvalues of the step about the scene's water at rest")
+    st.add_argument("scene")
+    st.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
+    st.add_argument("--settle-steps", type=int, default=500, help="steps at rest before the probe (default 500)")
+    st.add_argument("--modes", type=int, default=6, help="modes to list (default 6)")
+    st.add_argument("--out", metavar="FILE.json", help="also write the report as JSON")
     args = ap.parse_args(argv)
+    if args.command == "stability":
+        return _stability(args)
     if args.command == "analyse":
         from ._fishway import analyse_run
 

@@ -546,6 +546,82 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
 
 
 @njit(cache=True, parallel=True)
+def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, r_shell, n0_shell, out):
+    """Corrected gradient plus a first-shell repulsion (this project; README "MPS numerics"):
+
+        <grad p>_i = C_i (1/n0) sum_{r < re} (p_j - p_i) r_ij w / r^2
+                     + (d/n0_s) sum_{r < r_s} (p_i - p_hat_i) r_ij w_s / r^2,
+
+    C_i the GC matrix of Khayyer & Gotoh (2011) (d I where it is near-singular), w_s = r_s/r - 1 and
+    p_hat_i = min(p_i, p_j within r_s).  The first term is exact for linear fields on any support;
+    the second is Koshizuka's always-repulsive term, restricted to the first neighbour shell
+    (r_s = 1.5 d0).  Why: the repulsive term is a pre-stress of size p_i - p_hat_i (about k rho g d0
+    in still water, k the rows within its radius), and a pre-stressed square lattice is unstable
+    to its rows sliding past each other when the transverse sum
+    S = sum_{odd columns} d/dy (y w_s / r^2) is positive: S = +0.72 at 2.1 d0 (growth
+    sqrt(0.88 g/d0), measured by ``python -m mps stability``) but -0.06 at 1.5 d0, where the
+    repulsion holds the lattice instead.  A free-surface particle (p_i = 0, so p_hat_i - p_i = 0)
+    gets no repulsion, as in the standard form.
+    """
+    dim = 2.0
+    rs2 = r_shell * r_shell
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        p_hat = p[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            if dx * dx + dy * dy < rs2 and p[j] < p_hat:
+                p_hat = p[j]
+        bias = p[i] - p_hat
+        gx = 0.0
+        gy = 0.0
+        bx = 0.0
+        by = 0.0
+        mxx = 0.0
+        mxy = 0.0
+        myy = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                r2 = max(r2, (_R_FLOOR * re) ** 2)
+                r = np.sqrt(r2)
+                w = weight(r, re)
+                f = (p[j] - p[i]) * w / r2
+                gx += f * dx
+                gy += f * dy
+                mxx += w * dx * dx / r2
+                mxy += w * dx * dy / r2
+                myy += w * dy * dy / r2
+                if r2 < rs2 and bias > 0.0:
+                    fb = bias * weight(r, r_shell) / r2
+                    bx += fb * dx
+                    by += fb * dy
+        mxx /= n0
+        mxy /= n0
+        myy /= n0
+        det = mxx * myy - mxy * mxy
+        cxx = dim
+        cxy = 0.0
+        cyy = dim
+        if det > 0.1 / (dim * dim):
+            cxx = myy / det
+            cxy = -mxy / det
+            cyy = mxx / det
+        out[i, 0] = (cxx * gx + cxy * gy) / n0 + dim * bx / n0_shell
+        out[i, 1] = (cxy * gx + cyy * gy) / n0 + dim * by / n0_shell
+
+
+@njit(cache=True, parallel=True)
 def scalar_gradient(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coeff, out):
     """<grad phi>_i = (d/n0) sum (phi_j - phi_i) r_ij w / r^2 over fluid and wall neighbours."""
     for i in prange(n_rows):

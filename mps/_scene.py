@@ -166,9 +166,11 @@ class Numerics:
     """alpha_dt of seed eq. (14): dt = min(alpha_dt d0 / v_max, dt_max)."""
     dt_max: float = 1.0e-3
     gradient: str = "min_pressure"
-    """'min_pressure' (Koshizuka: p_j - min p, always repulsive) or 'seed' (p_j - p_i, eq. (3))."""
+    """'min_pressure' (Koshizuka: p_j - min p, always repulsive), 'seed' (p_j - p_i, eq. (3)) or
+    'corrected_shell' (GC-corrected p_j - p_i plus the min-pressure repulsion within 1.5 d0 only)."""
     gradient_correction: bool = False
-    """GC (Khayyer & Gotoh 2011): the gradient made exact for linear fields on truncated supports."""
+    """GC (Khayyer & Gotoh 2011): the gradient made exact for linear fields on truncated supports
+    (always on in the 'corrected_shell' gradient)."""
     clip_negative_pressure: bool = True
     source: str = "density"
     """PPE source: 'density' (seed eq. (13)) or 'mixed' (velocity divergence + gamma x density)."""

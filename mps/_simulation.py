@@ -28,6 +28,7 @@ from ._neighbours import NeighbourList
 from ._output import RunDirectory
 from ._pressure import make_solver, solve_pressure
 from ._scene import Scene, dump_toml, load_scene, scene_file_tree
+from ._stages import SHELL_RADIUS
 
 
 class SimulationError(RuntimeError):
@@ -94,6 +95,8 @@ class Simulation:
             self.neighbours.set_periodic_span(periodic.x0, periodic.length)
         self.pressure_solver = make_solver(num.pressure.solver)
         self.min_gradient = num.gradient == "min_pressure"
+        self.shell_gradient = num.gradient == "corrected_shell"
+        self._shell = (SHELL_RADIUS * self.d0, K.lattice_constants(SHELL_RADIUS)[0])
         self._min_count = (
             int(math.ceil(num.surface_count_ratio * self.consts.count0)) if num.surface == "density_and_count" else 0
         )
@@ -134,7 +137,8 @@ class Simulation:
             + (f", compressibility {num.compressibility:g} 1/Pa" if num.compressibility else ""),
             f"solve pressure: {num.pressure.solver}, rtol {num.pressure.rtol:g}, max {num.pressure.max_iterations} "
             f"iterations, warm start{', negative pressure clipped' if num.clip_negative_pressure else ''}",
-            f"correct: gradient {num.gradient}" + (" with correction matrix (GC)" if num.gradient_correction else ""),
+            f"correct: gradient {num.gradient}"
+            + (" with correction matrix (GC)" if num.gradient_correction or self.shell_gradient else ""),
             "stabilisation: "
             + (f"collision below {num.collision.distance:g} d0, restitution {num.collision.restitution:g}"
                if num.collision else "none"),
@@ -257,10 +261,16 @@ class Simulation:
         nf = self.n_fluid
         with self._timed("correct"):
             grad = np.empty((nf, 2))
-            K.pressure_gradient(
-                self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
-                self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
-            )
+            if self.shell_gradient:
+                K.pressure_gradient_shell(
+                    self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
+                    self.consts.n0_nd, *self._shell, grad,
+                )
+            else:
+                K.pressure_gradient(
+                    self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
+                    self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
+                )
             du = (-dt / self.scene.fluid.density) * grad
             self.vel[:nf] += du
             self.pos[:nf] += dt * du

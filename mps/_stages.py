@@ -10,7 +10,12 @@ GRADIENTS: dict[str, str] = {
     # name -> what p_hat_i is in <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2
     "min_pressure": "p_hat_i = min(p_i, p_j within re) (Koshizuka & Oka; always repulsive)",
     "seed": "p_hat_i = p_i (seed eq. (3))",
+    "corrected_shell": "GC-corrected (p_j - p_i) within re, plus the min-pressure repulsion within the first "
+                       "shell (1.5 d0) only, where it holds a square lattice instead of shearing it",
 }
+
+SHELL_RADIUS = 1.5
+"""r_s of the 'corrected_shell' gradient, in d0: the first neighbour shell (r = d0 and sqrt(2) d0)."""
 
 SOURCES: dict[str, str] = {
     # name -> the dimensionless PPE source s_i in <lap p>_i = -(rho/dt^2) s_i

@@ -68,6 +68,30 @@ def test_pressure_gradient_with_correction_exact_at_truncated_support(min_form):
     assert np.all(np.abs(g[top_row, 1]) < 1000.0)
 
 
+def test_shell_gradient_is_exact_inside_and_repels_a_close_neighbour():
+    """'corrected_shell': exact for a linear field on a full support (the shell's repulsion sums to
+    zero there), and a neighbour that comes closer than d0 pushes the particle away."""
+    d0 = 0.01
+    pos, nl, interior = _setup(d0)
+    p = 1000.0 * (1.0 - pos[:, 1]) + 5.0 * pos[:, 0]
+    n0, n0s = K.lattice_constants(2.1)[0], K.lattice_constants(1.5)[0]
+    g = np.empty((len(pos), 2))
+    K.pressure_gradient_shell(pos, *nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, 1.5 * d0, n0s, g)
+    assert np.allclose(g[interior], [5.0, -1000.0], rtol=1e-9)
+    # Move the right-hand neighbour of a centre particle to 0.7 d0: the repulsion (p_i - p_hat_i, the
+    # 10 Pa step to the row above) points the gradient at it, so -grad p / rho pushes the particle away.
+    i = int(np.argmin(np.hypot(*(pos - 10.5 * d0).T)))
+    j = int(np.argmin(np.hypot(*(pos - pos[i] - [d0, 0.0]).T)))
+    moved = pos.copy()
+    moved[j, 0] -= 0.3 * d0
+    p = 1000.0 * (1.0 - moved[:, 1])
+    K.pressure_gradient_shell(moved, *nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, 1.5 * d0, n0s, g)
+    w = lambda r: 1.5 / r - 1.0  # noqa: E731 (shell weight, r in d0)
+    expected = 2.0 * 10.0 * (w(0.7) / 0.7 - w(1.0)) / (n0s * d0)
+    assert g[i, 0] == pytest.approx(expected, rel=1e-9)
+    assert g[i, 1] == pytest.approx(-1000.0, rel=1e-9)  # GC keeps the linear part exact
+
+
 def test_laplacian_of_quadratic_is_exact_inside():
     d0 = 0.01
     pos, nl, interior = _setup(d0)

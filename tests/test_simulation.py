@@ -81,9 +81,11 @@ def test_still_tank_hydrostatic_pressure_builds_at_rest():
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known defect, measured: standard MPS with wall particles in the PPE grows a spurious circulation "
-    "from the free-surface corners at the side walls; max speed 0.27 m/s at 0.4 s and 0.35 m/s at 2 s "
-    "(d0 = 0.01 m).  Strict: this test fails loudly once the physics is fixed."))
+    "known defect, measured: the min-pressure gradient makes the loaded square lattice shear at "
+    "sqrt(0.88 g/d0) = 29 1/s (tests/test_stability.py), seeded from the free-surface corners at the side "
+    "walls; max speed 0.27 m/s at 0.4 s and 0.35 m/s at 2 s (d0 = 0.01 m).  The 'corrected_shell' "
+    "gradient holds the periodic layer but not the corners (0.415 m/s).  Strict: this test fails loudly "
+    "once the physics is fixed."))
 def test_still_tank_stays_at_rest_for_two_seconds():
     sim, _ = _still_tank(2.0)
     assert max(r["max_speed"] for r in sim.rows) < 0.05 * math.sqrt(9.81 * 0.2)

@@ -1,0 +1,181 @@
+"""Linear stability of the MPS step about water at rest: the probe behind ``python -m mps stability``.
+
+A still tank that does not stay still is a linear instability of the discrete step, so it can be
+measured directly instead of waited for.  The step maps the fluid state x = (r, u) to F(x); about a
+settled state x0 its Jacobian J = dF/dx (central differences, one column per coordinate) has
+eigenvalues lambda, and a mode grows at sigma = ln|lambda| / dt per second and turns at arg(lambda) / dt.
+A sound scheme for water at rest has sigma <= 0 for every mode (gravity waves neutral).
+
+The pressure solve runs with the direct solver here, so that the finite differences see the PPE's
+exact answer and not its iteration tolerance.  The Jacobian has (4 N)^2 entries: keep N (fluid
+particles) to about a thousand.
+
+``lattice_shear_growth_rate`` is the analytic growth rate of the instability that the standard
+min-pressure gradient has on a hydrostatically loaded square lattice (derivation in its docstring);
+the probe reproduces it to a few percent (tests/test_stability.py).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from ._scene import Scene, SceneError
+
+MAX_FLUID = 1200
+"""Largest fluid particle count the probe takes: J is (4 N)^2 and its eigenvalues cost O((4 N)^3)."""
+
+
+@dataclass(frozen=True)
+class Mode:
+    growth_rate: float
+    """sigma = ln|lambda| / dt (1/s); > 0 grows."""
+    frequency: float
+    """arg(lambda) / dt (rad/s); 0 for a mode that grows without turning."""
+    depth: float
+    """Amplitude-weighted mean depth of the mode below the highest fluid particle (m)."""
+    horizontal_share: float
+    """Share of the mode's displacement that is horizontal (0 vertical, 1 horizontal)."""
+
+
+@dataclass(frozen=True)
+class StabilityReport:
+    scene: str
+    gradient: str
+    dt: float
+    n_fluid: int
+    settle_steps: int
+    settled_speed: float
+    """Largest speed the settled state picks up in one step (m/s): how close it is to rest."""
+    modes: tuple[Mode, ...]
+    """The fastest-growing modes, fastest first (a complex pair counts once)."""
+
+    @property
+    def growth_rate(self) -> float:
+        return self.modes[0].growth_rate
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d["growth_rate"] = self.growth_rate
+        return d
+
+    def lines(self) -> list[str]:
+        out = [
+            f"stability of {self.scene} at rest: {self.n_fluid} fluid particles, gradient {self.gradient}, "
+            f"dt = {self.dt:g} s, settled {self.settle_steps} steps "
+            f"(speed after one step {self.settled_speed:.2g} m/s)",
+            "  growth (1/s)   frequency (rad/s)   depth (m)   horizontal share",
+        ]
+        for m in self.modes:
+            out.append(f"  {m.growth_rate:12.3f}   {m.frequency:17.3f}   {m.depth:9.4f}   {m.horizontal_share:16.2f}")
+        verdict = "stable" if self.growth_rate <= 0.5 else "UNSTABLE"
+        out.append(f"  -> {verdict}: the fastest mode grows by e every {1 / max(self.growth_rate, 1e-12):.3g} s"
+                   if self.growth_rate > 0 else f"  -> {verdict}: no mode grows")
+        return out
+
+
+def lattice_shear_growth_rate(re_nd: float, g: float, d0: float) -> float:
+    """Growth rate (1/s) of alternate lattice columns sliding vertically past each other (or rows
+    horizontally), for Koshizuka's min-pressure gradient on a square lattice under hydrostatic
+    pressure.
+
+    The repulsive part of <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2 is
+    (p_i - p_hat_i) (d/n0) sum r_ij w / r^2, with p_i - p_hat_i = k rho g d0 (k rows above within
+    re: the lowest neighbour pressure is k rows up).  Columns displaced by +-eps move each
+    particle's neighbours in the other columns by -2 eps, so the sum changes by -2 eps S / d0^2,
+    S = sum_{odd columns} d/dy (y w / r^2) = sum (re/r^3 - 1/r^2 - 3 re y^2/r^5 + 2 y^2/r^4) in d0
+    units.  The acceleration eps (d/n0) 2 k g S / d0 points along the displacement:
+    sigma^2 = 2 d k g S / (n0 d0).  The (p_j - p_i) part and the PPE do not act at first order (the
+    mode keeps the number density).  S > 0 (unstable) for every re from 1.6 to 5 d0.
+    """
+    m = int(math.ceil(re_nd)) + 1
+    n0 = 0.0
+    s = 0.0
+    for a in range(-m, m + 1):
+        for c in range(-m, m + 1):
+            if a == 0 and c == 0:
+                continue
+            r = math.hypot(a, c)
+            if r >= re_nd:
+                continue
+            n0 += re_nd / r - 1.0
+            if a % 2:
+                s += re_nd / r**3 - 1.0 / r**2 - 3.0 * re_nd * c * c / r**5 + 2.0 * c * c / r**4
+    rows_above = math.ceil(re_nd) - 1
+    sigma2 = 2 * 2 * rows_above * g * s / (n0 * d0)
+    return math.copysign(math.sqrt(abs(sigma2)), sigma2)
+
+
+def _direct(scene: Scene) -> Scene:
+    num = scene.numerics
+    return replace(scene, numerics=replace(num, pressure=replace(num.pressure, solver="direct")))
+
+
+def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None) -> StabilityReport:
+    """Settle ``scene`` at rest, then take the eigenvalues of the step's Jacobian (module docstring).
+
+    Settling: ``settle_steps`` steps of dt_max with the velocity set to zero after each, so the
+    pressure builds to hydrostatic while the particles stay on their lattice.
+    """
+    from ._simulation import Simulation  # the probe drives a Simulation; imported late (cycle)
+
+    if settle_steps < 1:
+        raise SceneError(f"stability: settle_steps must be >= 1, got {settle_steps}")
+    sim = Simulation(_direct(scene), log=lambda m: None)
+    nf = sim.n_fluid
+    if nf > MAX_FLUID:
+        raise SceneError(
+            f"stability: {nf} fluid particles; the probe's Jacobian is (4 N)^2, so it takes at most "
+            f"{MAX_FLUID} (coarser geometry.d0 or a smaller tank)"
+        )
+    dt = scene.numerics.dt_max
+    for _ in range(settle_steps):
+        sim.step(dt)
+        sim.vel[:nf] = 0.0
+    state = (sim.pos.copy(), sim.vel.copy(), sim.p.copy(), sim.n.copy(), sim.status.copy(), sim.passes.copy())
+    t, steps = sim.t, sim.steps
+
+    def one_step(x: np.ndarray) -> np.ndarray:
+        sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
+        sim.pos[:nf] = x[: 2 * nf].reshape(nf, 2)
+        sim.vel[:nf] = x[2 * nf:].reshape(nf, 2)
+        sim.step(dt)
+        return np.concatenate([sim.pos[:nf].ravel(), sim.vel[:nf].ravel()])
+
+    x0 = np.concatenate([state[0][:nf].ravel(), state[1][:nf].ravel()])
+    f0 = one_step(x0)
+    settled_speed = float(np.abs(f0[2 * nf:]).max())
+    n = 4 * nf
+    jac = np.empty((n, n))
+    h_pos, h_vel = 1e-6 * sim.d0, 1e-6 * sim.d0 / dt  # small against d0, large against round-off
+    for k in range(n):
+        h = h_pos if k < 2 * nf else h_vel
+        e = np.zeros(n)
+        e[k] = h
+        jac[:, k] = (one_step(x0 + e) - one_step(x0 - e)) / (2 * h)
+        if progress is not None:
+            progress(k + 1, n)
+    sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
+    sim.t, sim.steps = t, steps
+    lam, vec = np.linalg.eig(jac)
+    order = np.argsort(-np.abs(lam))
+    top = state[0][:nf, 1].max()
+    modes: list[Mode] = []
+    for idx in order:
+        if len(modes) == n_modes:
+            break
+        if lam[idx].imag < -1e-12 * abs(lam[idx]):
+            continue  # the conjugate of a pair already listed
+        disp = np.abs(vec[: 2 * nf, idx]).reshape(nf, 2) ** 2
+        amp = disp.sum(axis=1)
+        total = float(amp.sum()) or 1.0
+        modes.append(Mode(
+            growth_rate=float(np.log(abs(lam[idx])) / dt),
+            frequency=float(abs(np.angle(lam[idx])) / dt),
+            depth=float((amp * (top - state[0][:nf, 1])).sum() / total),
+            horizontal_share=float(disp[:, 0].sum() / total),
+        ))
+    return StabilityReport(scene=scene.scene.name, gradient=scene.numerics.gradient, dt=dt, n_fluid=nf,
+                           settle_steps=settle_steps, settled_speed=settled_speed, modes=tuple(modes))
