@@ -221,10 +221,11 @@ def test_stopped_run_resumes_from_its_latest_time(serial_run, tmp_path, monkeypa
 
 @needs_foam
 def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
-    """Fill 4 cm below the crest: nothing may cross it and the water keeps its volume.  The water is
-    not perfectly still: split gravity leaves a spurious current, measured 0.03 m/s rms (0.09 m/s at
-    most, a near-wall checkerboard at the upstream weir) after 1-2 s at dx = 0.01 m, the same level
-    with air 10x lighter (so it is not the air drift).  The bound below records that level."""
+    """Fill 4 cm below the crest: nothing may cross it, the water keeps its volume and stays nearly
+    still.  With fixedFluxPressure walls split gravity left a spurious current of 0.034 m/s rms
+    (0.09 m/s at most, a near-wall checkerboard at the upstream weir): that condition balances the
+    wall flux with HbyA's wall value and never sees the rho g_par body force.  The walls are now
+    fixedFluxExtrapolatedPressure: 0.003 m/s rms (0.008 max) at 2 s, 0.005 (0.017) at 5 s."""
     from openfoam_cases._results import water_snapshots
     from openfoam_cases._run import run_case
 
@@ -234,8 +235,9 @@ def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
     assert abs(s["water_area_change"]) < 1e-5
     *_, (t, last) = water_snapshots(case, 0.0)
     speed = np.hypot(*last.vel.T)
-    assert np.sqrt((speed**2).mean()) < 0.05   # m/s, the measured spurious level with margin
-    assert speed.max() < 0.15
+    # m/s: twice the level measured at 2-5 s; the fixedFluxPressure walls (0.034 / 0.09) fail both.
+    assert np.sqrt((speed**2).mean()) < 0.01
+    assert speed.max() < 0.04
 
 
 @needs_foam
