@@ -482,6 +482,21 @@ def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
     return it, np.sqrt(rr) / nb
 
 
+@njit(cache=True, inline="always")
+def _correction_matrix(mxx, mxy, myy, n0):
+    """GC (Khayyer & Gotoh 2011): C = [(1/n0) sum w r (x) r / r^2]^-1 from the raw sums (symmetric:
+    xx, xy, yy).  A full lattice gives det = 1/d^2; below a tenth of that the inverse is not
+    trusted and d I (the uncorrected form) is kept."""
+    dim = 2.0
+    mxx /= n0
+    mxy /= n0
+    myy /= n0
+    det = mxx * myy - mxy * mxy
+    if det > 0.1 / (dim * dim):
+        return myy / det, -mxy / det, mxx / det
+    return dim, 0.0, dim
+
+
 @njit(cache=True, parallel=True)
 def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
     """Seed eq. (3) with the d/n0 the text names: <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2.
@@ -528,19 +543,9 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
                     mxx += w * dx * dx / r2
                     mxy += w * dx * dy / r2
                     myy += w * dy * dy / r2
-        cxx = dim
-        cxy = 0.0
-        cyy = dim
+        cxx, cxy, cyy = dim, 0.0, dim
         if corrected:
-            mxx /= n0
-            mxy /= n0
-            myy /= n0
-            det = mxx * myy - mxy * mxy
-            # A full lattice gives det = 1/d^2; below a tenth of that the inverse is not trusted.
-            if det > 0.1 / (dim * dim):
-                cxx = myy / det
-                cxy = -mxy / det
-                cyy = mxx / det
+            cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0)
         out[i, 0] = (cxx * gx + cxy * gy) / n0
         out[i, 1] = (cxy * gx + cyy * gy) / n0
 
@@ -606,17 +611,7 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
                     fb = bias * weight(r, r_shell) / r2
                     bx += fb * dx
                     by += fb * dy
-        mxx /= n0
-        mxy /= n0
-        myy /= n0
-        det = mxx * myy - mxy * mxy
-        cxx = dim
-        cxy = 0.0
-        cyy = dim
-        if det > 0.1 / (dim * dim):
-            cxx = myy / det
-            cxy = -mxy / det
-            cyy = mxx / det
+        cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0)
         out[i, 0] = (cxx * gx + cxy * gy) / n0 + dim * bx / n0_shell
         out[i, 1] = (cxy * gx + cyy * gy) / n0 + dim * by / n0_shell
 

@@ -22,6 +22,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from ._kernels import lattice_constants
 from ._scene import Scene, SceneError
 
 MAX_FLUID = 1200
@@ -90,18 +91,15 @@ def lattice_shear_growth_rate(re_nd: float, g: float, d0: float) -> float:
     sigma^2 = 2 d k g S / (n0 d0).  The (p_j - p_i) part and the PPE do not act at first order (the
     mode keeps the number density).  S > 0 (unstable) for every re from 1.6 to 5 d0.
     """
+    n0 = lattice_constants(re_nd)[0]
     m = int(math.ceil(re_nd)) + 1
-    n0 = 0.0
     s = 0.0
     for a in range(-m, m + 1):
+        if a % 2 == 0:
+            continue
         for c in range(-m, m + 1):
-            if a == 0 and c == 0:
-                continue
             r = math.hypot(a, c)
-            if r >= re_nd:
-                continue
-            n0 += re_nd / r - 1.0
-            if a % 2:
+            if r < re_nd:
                 s += re_nd / r**3 - 1.0 / r**2 - 3.0 * re_nd * c * c / r**5 + 2.0 * c * c / r**4
     rows_above = math.ceil(re_nd) - 1
     sigma2 = 2 * 2 * rows_above * g * s / (n0 * d0)
