@@ -15,6 +15,7 @@ def _stability(args) -> int:
     from pathlib import Path
 
     from ._output import write_json
+    from ._simulation import SimulationError
     from ._stability import probe
 
     try:
@@ -27,7 +28,7 @@ def _stability(args) -> int:
                 bar.update(k - bar.n)
 
             report = probe(scene, settle_steps=args.settle_steps, n_modes=args.modes, progress=tick)
-    except (SceneError, FileNotFoundError) as e:
+    except (SceneError, SimulationError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print("\n".join(report.lines()))
