@@ -96,7 +96,7 @@ class Simulation:
         self.pressure_solver = make_solver(num.pressure.solver)
         self.min_gradient = num.gradient == "min_pressure"
         self.shell_gradient = num.gradient == "corrected_shell"
-        self._shell = (SHELL_RADIUS * self.d0, K.lattice_constants(SHELL_RADIUS)[0])
+        self._shell = (SHELL_RADIUS * self.d0, K.lattice_constants(SHELL_RADIUS)[0]) if self.shell_gradient else None
         self._min_count = (
             int(math.ceil(num.surface_count_ratio * self.consts.count0)) if num.surface == "density_and_count" else 0
         )
