@@ -9,6 +9,9 @@ STAMP := $(VENV)/.installed
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
 VOF_NP ?= 1
+# One scene override for both solvers, e.g. SET='effects.turbulence={model="k_epsilon"}' (the same
+# RANS closure in MPS and interFoam).
+SET ?=
 # One extra scene override for the interFoam case only, e.g. VOF_SET='effects.turbulence={model="k_omega_sst"}'
 # (the mesh-converged RANS reference; the report then says the closures differ).
 VOF_SET ?=
@@ -51,7 +54,8 @@ fishway:
 	  echo "resuming the interrupted MPS run in results/$(CASE)/mps.new"; \
 	  $(PY) -m mps run --resume results/$(CASE)/mps.new; \
 	else \
-	  rm -rf results/$(CASE)/mps.new; $(PY) -m mps run scenes/$(CASE).toml --out results/$(CASE)/mps.new; \
+	  rm -rf results/$(CASE)/mps.new; $(PY) -m mps run scenes/$(CASE).toml --out results/$(CASE)/mps.new \
+	    $(if $(SET),--set '$(SET)'); \
 	fi
 	rm -rf results/$(CASE)/mps.prev; if [ -d results/$(CASE)/mps ]; then mv results/$(CASE)/mps results/$(CASE)/mps.prev; fi
 	mv results/$(CASE)/mps.new results/$(CASE)/mps
@@ -61,7 +65,7 @@ fishway:
 	else \
 	  rm -rf results/$(CASE)/vof.new; \
 	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $(VOF_DX) --out results/$(CASE)/vof.new \
-	    $(if $(VOF_SET),--set '$(VOF_SET)'); \
+	    $(if $(SET),--set '$(SET)') $(if $(VOF_SET),--set '$(VOF_SET)'); \
 	fi
 	$(PY) -m openfoam_cases run results/$(CASE)/vof.new --np $(VOF_NP)
 	rm -rf results/$(CASE)/vof.prev; if [ -d results/$(CASE)/vof ]; then mv results/$(CASE)/vof results/$(CASE)/vof.prev; fi
@@ -80,7 +84,7 @@ vof_convergence: $(STAMP) openfoam
 	@if [ ! -f results/$(CASE)/vof_fine.new/case.json ]; then \
 	  rm -rf results/$(CASE)/vof_fine.new; \
 	  $(PY) -m openfoam_cases build scenes/$(CASE).toml --dx $$($(PY) -c "print($(VOF_DX) / 2)") \
-	    --out results/$(CASE)/vof_fine.new; \
+	    --out results/$(CASE)/vof_fine.new $(if $(SET),--set '$(SET)') $(if $(VOF_SET),--set '$(VOF_SET)'); \
 	fi
 	$(PY) -m openfoam_cases run results/$(CASE)/vof_fine.new --np $(VOF_NP)
 	rm -rf results/$(CASE)/vof_fine; mv results/$(CASE)/vof_fine.new results/$(CASE)/vof_fine

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mps._fishway import QT_PLUNGING_LIMIT, picture_times
+from mps._fishway import QT_PLUNGING_LIMIT, REGIME_THRESHOLD, picture_times
 from mps._output import atomic_write, write_json
 from mps._scene import load_scene
 
@@ -278,7 +278,8 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
 
         lines.append(f"| {base} | {_fmt(a.get('value'))} | {_fmt(b.get('value'))} | {ok(a)} / {ok(b)} |")
     rows = [("q over the crest (m^2/s)", "q_crest"), ("q through mid-pool (m^2/s)", "q_mid_pool"),
-            ("Qt", "Qt"), ("R, floor-flow direction (plunging if > 0)", "R"), ("regime from the field", "regime"),
+            ("Qt", "Qt"), (f"R, floor-flow direction (plunging if > {REGIME_THRESHOLD:g})", "R"),
+            ("regime from the field", "regime"),
             ("nappe impact x (m)", "x_impact"), ("circulation upstream (m^2/s)", "circulation_upstream"),
             ("circulation main (m^2/s)", "circulation_main"), ("crest velocity (m/s)", "u_crest"),
             ("void fraction below the crest", "void_fraction_below_crest")]

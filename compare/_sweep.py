@@ -3,9 +3,11 @@
 A case is a ``Case`` (which solver, which scene, which resolution and overrides); ``run_case``
 runs it in its own folder ``ROOT/cases/<id>/`` and writes ``result.json`` there, atomically, as its
 last act.  A folder with a ``result.json`` is a finished case: it is read back, not run again, so an
-interrupted sweep resumes where it stopped.  A case that fails writes a result too, with
-``status = "failed"`` and the error, so the report shows it instead of dropping it (``retry_failed``
-runs those again).
+interrupted sweep resumes where it stopped.  Unless its scene has changed since: the scene a case
+ran (the ``scene.toml`` its run folder keeps) is compared with the scene the case resolves to now,
+and a case run on an older scene is moved to ``ROOT/stale/`` (kept, not deleted) and run again.
+A case that fails writes a result too, with ``status = "failed"`` and the error, so the report
+shows it instead of dropping it (``retry_failed`` runs those again).
 
 Wall time: every MPS case runs with one numba thread, after an untimed first step of a throw-away
 copy of the same scene (the numba compile or cache load stays out of the figure); the time is the
@@ -70,7 +72,11 @@ def run_case(case: Case, root: str | Path) -> dict:
     folder = Path(root) / "cases" / case.id
     done = folder / RESULT
     if done.exists():
-        return json.loads(done.read_text())
+        if not scene_changed(case, folder):
+            return json.loads(done.read_text())
+        stale = Path(root) / "stale" / f"{case.id}__{time.strftime('%Y%m%dT%H%M%S')}"
+        stale.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(str(folder), str(stale))
     if folder.exists():  # an interrupted attempt: start it again whole
         shutil.rmtree(folder)
     folder.mkdir(parents=True)
@@ -87,6 +93,37 @@ def run_case(case: Case, root: str | Path) -> dict:
     return result
 
 
+def _mps_sets(case: Case) -> list[str]:
+    sets = _scene_sets(case) + [f"geometry.d0={case.resolution!r}"]
+    if case.group not in ("plunging", "streaming"):
+        sets.append("run.frames=false")
+    return sets
+
+
+def _ran_scene(case: Case, folder: Path) -> Path:
+    """Where a finished case keeps the scene it ran (the MPS run folder's or the interFoam case's)."""
+    return folder / ("run" if case.solver == "mps" else "case") / "scene.toml"
+
+
+def scene_changed(case: Case, folder: Path) -> bool:
+    """Whether the scene the finished case in ``folder`` ran differs from the one it resolves to
+    now (the scene file with the case's overrides), compared as resolved scenes, so edits of
+    comments or layout do not count.  A failed case, which may have no run folder, is never
+    stale (``retry_failed`` runs it again)."""
+    from mps._scene import SceneError, dump_toml, load_scene, scene_file_tree
+
+    ran = _ran_scene(case, folder)
+    if not ran.exists():
+        return False
+    sets = _mps_sets(case) if case.solver == "mps" else list(case.sets)
+    try:
+        now = dump_toml(scene_file_tree(load_scene(ROOT / case.scene, sets)))
+        then = dump_toml(scene_file_tree(load_scene(ran)))
+    except SceneError:
+        return True  # the old scene no longer even loads: it is certainly not today's
+    return now != then
+
+
 def _scene_sets(case: Case) -> list[str]:
     return [*case.sets, f"run.end_time={case.end_time!r}"]
 
@@ -98,11 +135,8 @@ def _run_mps(case: Case, folder: Path) -> dict:
     from mps._validation import RELEASE_SHIFT_T, front_error
 
     numba.set_num_threads(THREADS_PER_CASE)
-    sets = _scene_sets(case) + [f"geometry.d0={case.resolution!r}"]
     fishway = case.group in ("plunging", "streaming")
-    if not fishway:
-        sets.append("run.frames=false")
-    scene = load_scene(ROOT / case.scene, sets)
+    scene = load_scene(ROOT / case.scene, _mps_sets(case))
     warm = Simulation(scene, log=lambda m: None)
     warm.step(warm.nominal_dt())  # compile / cache load, untimed
     del warm
@@ -184,10 +218,10 @@ def execute(cases: list[Case], root: str | Path, workers: int | None = None, sch
     todo = []
     for c in cases:
         f = root / "cases" / c.id / RESULT
-        if f.exists():
+        if f.exists() and not scene_changed(c, f.parent):
             results[c.id] = json.loads(f.read_text())
         else:
-            todo.append(c)
+            todo.append(c)  # run_case moves a finished case of an older scene to stale/ first
     bar = None
     if progress and todo:
         from tqdm import tqdm

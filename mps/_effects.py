@@ -66,13 +66,6 @@ class Turbulence:
     needs_neighbours = True
 
     def __init__(self, scene, consts):
-        from ._scene import SceneError
-
-        if scene.effects.turbulence.model != "smagorinsky":
-            raise SceneError(
-                f"effects.turbulence.model: {scene.effects.turbulence.model!r} is a RANS closure that the MPS "
-                "solver does not have (the interFoam reference runs it); MPS takes 'smagorinsky'"
-            )
         self.cs = scene.effects.turbulence.smagorinsky
         self.width = scene.effects.turbulence.filter_width
         self.cs_delta2 = (self.cs * self.width * consts.d0) ** 2
@@ -91,6 +84,108 @@ class Turbulence:
                          self.grad_coeff, self.cs_delta2, self.nu_t)
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve,
                                     self.re_lap, self.coeff, self.nu_t, acc)
+
+
+class KEpsilon:
+    """RANS standard k-epsilon closure (Launder & Spalding 1974) carried by the particles, with the
+    log-law wall function for epsilon next to walls; nu_t = C_mu k^2 / eps enters the momentum
+    equation as div(nu_t grad u) (the Laplacian model, as the Smagorinsky stress).  The same model,
+    constants and initial k, epsilon as interFoam's kEpsilon in the reference case
+    (``openfoam_cases/closures/k_epsilon``), so the two solvers run one closure.  The isotropic
+    part -(2/3) grad k is left in the pressure, as interFoam does.
+
+    State: k and epsilon per fluid particle (checkpointed).  Each predict stage advances them with
+    the velocity of the step's start (``K.k_epsilon_advance``), then applies the stress."""
+
+    name = "turbulence"
+    stage = "predict"
+    needs_neighbours = True
+    C_MU, C1, C2, SIGMA_K, SIGMA_EPS, KAPPA = 0.09, 1.44, 1.92, 1.0, 1.3, 0.41
+    """The standard constants (OpenFOAM's kEpsilon defaults; kappa of its wall functions)."""
+    K_INITIAL, EPS_INITIAL = 1.0e-4, 1.6e-5
+    """m^2/s^2, m^2/s^3: the seed values of the interFoam case (eps = C_mu^0.75 k^1.5 / 0.01 m)."""
+    K_MIN, EPS_MIN = 1.0e-10, 1.0e-12
+    """Floors (OpenFOAM bounds k and epsilon likewise); nu_t stays finite."""
+    WALL_LAYER = 1.5
+    """Fluid particles within this many d0 of a wall particle take the wall function's epsilon."""
+    DIFFUSION_SAFETY = 0.25
+    """dt <= 0.25 lambda / (d nu_max): half the explicit stability limit lambda / (2 d nu) of the
+    Laplacian model (its largest eigenvalue is at most twice the diagonal 2 d nu / lambda)."""
+
+    def __init__(self, scene, consts):
+        self.d0 = consts.d0
+        self.dim = consts.dim
+        self.nu = scene.fluid.kinematic_viscosity
+        self.grad_coeff = consts.dim / consts.n0_nd
+        self.lap_coeff = 2 * consts.dim / (consts.n0_lap * consts.lambda_lap)
+        self.lambda_lap = consts.lambda_lap
+        self.re_nd, self.re_lap = consts.re_nd, consts.re_lap
+        self.k = self.eps = self.nu_t = None
+
+    def describe(self) -> str:
+        return (f"turbulence: k-epsilon (Launder & Spalding), C_mu = {self.C_MU:g}, C1 = {self.C1:g}, "
+                f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls")
+
+    def _allocate(self, n: int) -> None:
+        self.k = np.full(n, self.K_INITIAL)
+        self.eps = np.full(n, self.EPS_INITIAL)
+        self.nu_t = self.C_MU * self.k**2 / self.eps
+        self._strain2 = np.zeros(n)
+        self._wall_dist = np.zeros(n)
+
+    def state(self) -> dict:
+        """Arrays a checkpoint must keep (the particles' k and epsilon)."""
+        return {} if self.k is None else {"k": self.k, "epsilon": self.eps}
+
+    def frame_fields(self) -> dict:
+        """Per fluid particle, for the .vtu frames (SI units)."""
+        if self.k is None:
+            return {}
+        return {"turbulent_kinetic_energy": self.k, "dissipation_rate": self.eps, "eddy_viscosity": self.nu_t}
+
+    def load_state(self, arrays: dict) -> None:
+        if "k" in arrays:
+            self._allocate(len(arrays["k"]))
+            self.k[:] = arrays["k"]
+            self.eps[:] = arrays["epsilon"]
+            self.nu_t[:] = self.C_MU * self.k**2 / self.eps
+
+    def dt_limit(self) -> float:
+        nu_max = self.nu + (float(self.nu_t.max()) if self.nu_t is not None and len(self.nu_t) else 0.0)
+        return self.DIFFUSION_SAFETY * self.lambda_lap / (self.dim * nu_max)
+
+    def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
+        n = sim.n_fluid
+        if self.k is None or len(self.k) != n:
+            self._allocate(n)
+        K.strain_and_wall_distance(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd,
+                                   self.grad_coeff, self._strain2, self._wall_dist)
+        k_new, eps_new = np.empty(n), np.empty(n)
+        K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, self.re_lap, self.lap_coeff, self.nu, self.k,
+                            self.eps, self._strain2, self._wall_dist, self.WALL_LAYER * self.d0, sim.step_dt,
+                            self.C_MU, self.C1, self.C2, self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN,
+                            self.EPS_MIN, k_new, eps_new)
+        self.k, self.eps = k_new, eps_new
+        self.nu_t = self.C_MU * self.k**2 / self.eps
+        K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve,
+                                    self.re_lap, self.lap_coeff, self.nu_t, acc)
+
+
+TURBULENCE_CLOSURES = {"smagorinsky": Turbulence, "k_epsilon": KEpsilon}
+"""The MPS turbulence closures by the scene's effects.turbulence.model."""
+
+
+def make_turbulence(scene, consts):
+    """The declared closure's object; a model only the interFoam reference has is refused."""
+    from ._scene import SceneError
+
+    model = scene.effects.turbulence.model
+    if model not in TURBULENCE_CLOSURES:
+        raise SceneError(
+            f"effects.turbulence.model: {model!r} is a closure that the MPS solver does not have (the interFoam "
+            f"reference runs it); MPS takes {', '.join(repr(m) for m in TURBULENCE_CLOSURES)}"
+        )
+    return TURBULENCE_CLOSURES[model](scene, consts)
 
 
 class Periodic:
@@ -126,7 +221,7 @@ class Periodic:
         return int(out_hi.sum() + out_lo.sum())
 
 
-EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "turbulence": Turbulence, "periodic": Periodic}
+EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "turbulence": make_turbulence, "periodic": Periodic}
 
 
 def build_effects(scene, consts) -> list:

@@ -16,12 +16,13 @@ below 0.25.  The regime the flow shows is decided from the time-mean velocity fi
 by the direction of the flow along the floor:
     R = (mean time-mean streamwise velocity u over the floor layer y < P/4 of the pool)
         / (time-mean streamwise velocity over the crest);
-plunging when R > 0: the jet from the upstream crest dives to the floor and runs downstream along
-it, the counter-clockwise pool circulation (flow in +x) by which the seed (after Clay) defines
-plunging flow; streaming when R <= 0: the fast flow stays at the surface and drives an eddy whose
-return current runs upstream along the floor.  (A first criterion used the floor-layer speed, not
-its sign; it called a surface jet over a fast eddy 'plunging' and a k-omega SST plunging pool
-'streaming', measured; the direction tells them apart in every run, README "Fishway".)
+plunging when R > 0.02: the jet from the upstream crest dives to the floor and runs downstream
+along it, the counter-clockwise pool circulation (flow in +x) by which the seed (after Clay)
+defines plunging flow; streaming otherwise: the fast flow stays at the surface and drives an eddy
+whose return current runs upstream along the floor, or leaves the lower pool still.  (A first
+criterion used the floor-layer speed, not its sign; it called a surface jet over a fast eddy
+'plunging' and a k-omega SST plunging pool 'streaming', measured; the direction tells them apart
+in every run, README "Fishway".)
 """
 
 from __future__ import annotations
@@ -39,8 +40,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from ._scene import Scene
     from ._simulation import Simulation
 
-REGIME_THRESHOLD = 0.0
-"""R above which the flow is classified plunging: the floor flow runs downstream (module docstring)."""
+REGIME_THRESHOLD = 0.02
+"""R above which the flow is classified plunging: the floor flow runs downstream (module docstring)
+at 2 % of the crest velocity or more.  Measured, every diving jet gave R = +0.05 to +0.20 and every
+surface jet over an eddy -0.04 to -0.53; a still lower pool under a surface jet (the k-epsilon MPS
+pools: |R| < 0.01, floor speeds of a few mm/s) has no floor current to speak of, and its sign is
+noise, so it is not called plunging."""
 QT_PLUNGING_LIMIT = 0.25
 """Rajaratnam & Katopodis (1988): plunging flow for Qt < 0.25 (seed eq. (18))."""
 

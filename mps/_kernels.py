@@ -258,6 +258,87 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
         acc[i, 1] += coeff * ay
 
 
+@njit(cache=True, parallel=True)
+def strain_and_wall_distance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, strain2, wall_dist):
+    """Per fluid particle: 2 S:S, S the strain rate from the MPS velocity gradient
+    (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours within ``re`` (walls at
+    rest), and the distance to the nearest wall particle among the neighbours (inf if none)."""
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        gxx = 0.0
+        gxy = 0.0
+        gyx = 0.0
+        gyy = 0.0
+        dmin2 = np.inf
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if j >= n_fluid and r2 < dmin2:
+                dmin2 = r2
+            if r2 < re * re:
+                r2 = max(r2, (_R_FLOOR * re) ** 2)
+                f = weight(np.sqrt(r2), re) / r2
+                dux = vel[j, 0] - vel[i, 0]
+                duy = vel[j, 1] - vel[i, 1]
+                gxx += f * dux * dx
+                gxy += f * dux * dy
+                gyx += f * duy * dx
+                gyy += f * duy * dy
+        sxx = grad_coeff * gxx
+        syy = grad_coeff * gyy
+        sxy = 0.5 * grad_coeff * (gxy + gyx)
+        strain2[i] = 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy)
+        wall_dist[i] = np.sqrt(dmin2)
+
+
+@njit(cache=True, parallel=True)
+def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, k, eps, strain2, wall_dist,
+                      wall_layer, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min, k_out, eps_out):
+    """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
+    carry k and epsilon (a Lagrangian frame, so no advection term):
+
+        Dk/Dt   = P - eps + div((nu + nu_t/sigma_k) grad k),
+        Deps/Dt = (eps/k)(C1 P - C2 eps) + div((nu + nu_t/sigma_eps) grad eps),
+
+    P = nu_t 2 S:S, nu_t = C_mu k^2/eps.  Diffusion by the Laplacian model with the pair's mean
+    diffusivity over fluid neighbours only (zero flux through walls and the free surface); the
+    sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
+    ``wall_layer`` of a wall particle eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
+    standard wall function (OpenFOAM's epsilonWallFunction), y the distance to that particle."""
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        nut_i = c_mu * k[i] * k[i] / eps[i]
+        dk = 0.0
+        de = 0.0
+        for m in range(start[i], start[i + 1]):
+            j = nbr[m]
+            if j >= n_fluid:
+                continue
+            dx = pos[j, 0] + images[img[m], 0] - xi
+            dy = pos[j, 1] + images[img[m], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                w = weight(np.sqrt(r2), re)
+                nut_ij = 0.5 * (nut_i + c_mu * k[j] * k[j] / eps[j])
+                dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
+                de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
+        production = nut_i * strain2[i]
+        kn = (k[i] + dt * (production + lap_coeff * dk)) / (1.0 + dt * eps[i] / k[i])
+        kn = max(kn, k_min)
+        if wall_dist[i] < wall_layer:
+            en = c_mu ** 0.75 * kn ** 1.5 / (kappa * wall_dist[i])
+        else:
+            en = (eps[i] + dt * (c1 * eps[i] / k[i] * production + lap_coeff * de)) / (1.0 + dt * c2 * eps[i] / k[i])
+        k_out[i] = kn
+        eps_out[i] = max(en, eps_min)
+
+
 # PPE row status.
 UNKNOWN = 0
 DIRICHLET = 1  # free surface: p = 0 (seed eq. (15))

@@ -88,18 +88,20 @@ class ViscosityEffect:
     """Laminar viscosity nu <lap u> (seed eq. (6)) with nu = fluid.kinematic_viscosity."""
 
 
-TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst")
+TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon")
 
 
 @dataclass(frozen=True)
 class TurbulenceEffect:
     """Turbulence: by default the sub-particle-scale Smagorinsky eddy viscosity (the seed's named
     future work) nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum
-    equation; or a RANS closure that only the interFoam reference has."""
+    equation; or a RANS closure (k-epsilon in both solvers, k-omega SST in interFoam only)."""
 
     model: str = "smagorinsky"
-    """'smagorinsky' (both solvers) or 'k_omega_sst' (RANS k-omega SST with wall functions, the
-    engineering-standard closure of interFoam fishway studies; the MPS solver refuses it)."""
+    """'smagorinsky' (both solvers), 'k_epsilon' (RANS standard k-epsilon with the log-law wall
+    function, both solvers with the same constants) or 'k_omega_sst' (RANS k-omega SST with wall
+    functions, the engineering-standard closure of interFoam fishway studies; the MPS solver
+    refuses it).  smagorinsky and filter_width belong to the Smagorinsky model only."""
     smagorinsky: float = 0.12
     """Cs; about 0.1-0.2 in the literature."""
     filter_width: float = 1.0
@@ -353,7 +355,8 @@ def _parse_value(text: str) -> Any:
 
 
 def apply_override(tree: dict, assignment: str) -> None:
-    """Apply ``section.key=value`` (array elements by index: ``geometry.fluid.0.x=[0, 1]``)."""
+    """Apply ``section.key=value`` (array elements by index: ``geometry.fluid.0.x=[0, 1]``);
+    ``effects.NAME=false`` removes a declared effect (``effects.turbulence=false``: laminar)."""
     if "=" not in assignment:
         raise SceneError(f"--set {assignment}: expected section.key=value")
     path, text = assignment.split("=", 1)
@@ -373,6 +376,9 @@ def apply_override(tree: dict, assignment: str) -> None:
             raise SceneError(f"--set {path}: {where} is a value, not a table")
     last = parts[-1]
     value = _parse_value(text.strip())
+    if len(parts) == 2 and parts[0] == "effects" and value is False:  # effects.NAME=false: not declared
+        node.pop(last, None)
+        return
     if isinstance(node, list):
         if not last.isdigit() or int(last) >= len(node):
             raise SceneError(f"--set {path}: {last} is not an index of a {len(node)}-element array")

@@ -81,6 +81,10 @@ class Simulation:
         self.effects = build_effects(scene, self.consts)
         self.accelerations = [e for e in self.effects if e.stage == "predict"]
         self.boundaries = [e for e in self.effects if e.stage == "boundary"]
+        self._dt_limited = [e for e in self.effects if hasattr(e, "dt_limit")]
+        self._stateful = [e for e in self.effects if hasattr(e, "state")]
+        self.step_dt = 0.0
+        """The dt of the step being taken (effects with a state of their own advance by it)."""
         periodic = next((e for e in self.boundaries if e.name == "periodic"), None)
         num = scene.numerics
         self.neighbours = NeighbourList(
@@ -168,9 +172,10 @@ class Simulation:
         num = self.scene.numerics
         v = self.vel[: self.n_fluid]
         vmax = math.sqrt(float((v * v).sum(axis=1).max())) if self.n_fluid else 0.0
-        if vmax == 0.0:
-            return num.dt_max
-        return min(num.courant * self.d0 / vmax, num.dt_max)
+        dt = num.dt_max if vmax == 0.0 else min(num.courant * self.d0 / vmax, num.dt_max)
+        for eff in self._dt_limited:  # e.g. the explicit diffusion of a k-epsilon eddy viscosity
+            dt = min(dt, eff.dt_limit())
+        return dt
 
     # ---------------------------------------------------------------------------------------
     # The four stages.
@@ -184,6 +189,7 @@ class Simulation:
         nf = self.n_fluid
         if any(getattr(e, "needs_neighbours", False) for e in self.accelerations):
             self._update_neighbours()
+        self.step_dt = dt
         with self._timed("predict"):
             acc = np.zeros((nf, 2))
             for eff in self.accelerations:
@@ -336,6 +342,11 @@ class Simulation:
             "kind": self.particles.kind.astype(np.int32),
             "free_surface": surface.astype(np.int32),
         }
+        for eff in self._stateful:  # e.g. k, epsilon and nu_t of a k-epsilon closure, zero off the fluid
+            for name, values in eff.frame_fields().items():
+                full = np.zeros(n)
+                full[: len(values)] = values
+                data[name] = full
         self.frames = self.out.write_frame(self.output_index, self.t, self.pos, data, self.frames)
 
     def summary(self, status: str) -> dict:
@@ -390,6 +401,8 @@ class Simulation:
             return
         arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status,
                   "passes": self.passes, "neighbour_ref_pos": self.neighbours.ref_pos}
+        for eff in self._stateful:
+            arrays.update({f"effect.{eff.name}.{k}": v for k, v in eff.state().items()})
         meta = {
             "t": self.t,
             "steps": self.steps,
@@ -421,6 +434,9 @@ class Simulation:
             raise SimulationError(f"{rd.path / rd.CHECKPOINT}: particle count does not match scene.toml")
         for k in ("pos", "vel", "p", "n", "status", "passes"):
             getattr(sim, k)[...] = arrays[k]
+        for eff in sim._stateful:
+            prefix = f"effect.{eff.name}."
+            eff.load_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
         sim.t, sim.steps, sim.output_index = meta["t"], meta["steps"], meta["output_index"]
         sim.rows, sim.frames = meta["rows"], [tuple(f) for f in meta["frames"]]
         sim.timers, sim.ppe = meta["timers"], meta["ppe"]

@@ -69,11 +69,7 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
         bm[k] = v
     write_fluid(case, scene, g_perp)
 
-    turb = scene.effects.turbulence
-    if turb is not None and turb.model == "smagorinsky":
-        _write_smagorinsky(case, turb, scene.geometry.d0, dx)
-    elif turb is not None and turb.model == "k_omega_sst":
-        _write_k_omega_sst(case)
+    write_turbulence(case, scene, dx)
 
     opts = FoamFile(case / "system" / "fvOptions")
     coeffs = opts["slopeGravity", "acousticDampingSourceCoeffs"]
@@ -126,6 +122,16 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     (case / CASE_INFO).write_text(json.dumps(info, indent=2))
 
 
+def write_turbulence(case: Path, scene: Scene, dx: float) -> None:
+    """The scene's turbulence effect as an interFoam closure (turbulenceProperties, its fields,
+    schemes and solvers); a scene without one stays laminar (the template's setting)."""
+    turb = scene.effects.turbulence
+    if turb is not None and turb.model == "smagorinsky":
+        _write_smagorinsky(case, turb, scene.geometry.d0, dx)
+    elif turb is not None and turb.model in RAS_MODELS:
+        _write_ras(case, turb.model)
+
+
 SMAGORINSKY_CE = 1.048
 """OpenFOAM's default Ce of the Smagorinsky model (kept; Ck is set from the scene's Cs)."""
 
@@ -163,20 +169,26 @@ def _copy_closure(case: Path, model: str) -> None:
         shutil.copyfile(f, case / "0" / f.name)
 
 
-def _write_k_omega_sst(case: Path) -> None:
-    """RANS k-omega SST with wall functions (stock v1912): turbulenceProperties, the k, omega and nut
-    fields, their schemes and solvers; the momentum predictor is on (k and omega need it to
-    converge in the PISO loop of a periodic pool, as measured)."""
+RAS_MODELS = {"k_omega_sst": ("kOmegaSST", "omega"), "k_epsilon": ("kEpsilon", "epsilon")}
+"""The scene's RANS closures: OpenFOAM's model name and its second transported field."""
+
+
+def _write_ras(case: Path, model: str) -> None:
+    """A RANS closure with wall functions (stock v1912: k-omega SST, or the standard k-epsilon of
+    Launder & Spalding 1974): turbulenceProperties, the k, omega/epsilon and nut fields, their
+    schemes and solvers; the momentum predictor is on (k and omega need it to converge in the
+    PISO loop of a periodic pool, as measured)."""
+    foam_name, second = RAS_MODELS[model]
     tp = FoamFile(case / "constant" / "turbulenceProperties")
     tp["simulationType"] = "RAS"
-    tp["RAS"] = {"RASModel": "kOmegaSST", "turbulence": True, "printCoeffs": True}
-    _copy_closure(case, "k_omega_sst")
+    tp["RAS"] = {"RASModel": foam_name, "turbulence": True, "printCoeffs": True}
+    _copy_closure(case, model)
     sch = FoamFile(case / "system" / "fvSchemes")
-    for term in ("div(phi,k)", "div(phi,omega)", "div(rhoPhi,k)", "div(rhoPhi,omega)"):
+    for term in ("div(phi,k)", f"div(phi,{second})", "div(rhoPhi,k)", f"div(rhoPhi,{second})"):
         sch["divSchemes", term] = ("Gauss", "upwind")
     sch["wallDist"] = {"method": "meshWave"}
     sol = FoamFile(case / "system" / "fvSolution")
-    for name in ("k", "omega", "kFinal", "omegaFinal"):  # the PISO loop's final pass reads *Final
+    for name in ("k", second, "kFinal", f"{second}Final"):  # the PISO loop's final pass reads *Final
         sol["solvers", name] = {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-8,
                                 "relTol": 0}
     sol["PIMPLE", "momentumPredictor"] = True

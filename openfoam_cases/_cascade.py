@@ -39,6 +39,7 @@ from foamlib import FoamFieldFile, FoamFile
 from mps._output import write_json
 from mps._scene import Scene, dump_toml, scene_file_tree
 
+from ._build import write_turbulence
 from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
 from ._mesh import CaseError, PoolMesh, _cells, initial_alpha
 
@@ -169,8 +170,6 @@ def build_cascade_case(scene: Scene, dx: float, out: str | Path, pools: int, inf
     mesh = CascadeMesh.of(fw, dx, pools)
     if not (isinstance(inflow, (int, float)) and inflow > 0 and math.isfinite(inflow)):
         raise CaseError(f"--inflow: the discharge per unit width must be a positive number of m^2/s, got {inflow!r}")
-    if scene.effects.turbulence is not None:
-        raise CaseError("effects.turbulence: the cascade check is built for the laminar reference only")
     check_end_time(end_time)
     # Full gravity, no split: the steps make the slope.
     return write_case_atomically(out, lambda case: _write(case, scene, mesh, inflow, end_time, periodic_case),
@@ -184,6 +183,7 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
         bm[k] = val
     g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
     write_fluid(case, scene, g)
+    write_turbulence(case, scene, dx)  # the periodic pool's closure (its inlet takes the seed k, eps/omega)
     FoamFieldFile(case / "0" / "U")["boundaryField", "inlet", "flowRate"] = float(inflow * dx)  # m^3/s: dz = dx
 
     t_end = float(end_time if end_time is not None else scene.run.end_time)

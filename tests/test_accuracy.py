@@ -69,6 +69,26 @@ def test_sweep_reuses_finished_cases_and_reports_failures(tmp_path):
     assert execute([good], tmp_path, workers=1, progress=False)[0]["status"] == "completed"
 
 
+def test_a_case_run_on_another_scene_is_kept_aside_and_run_again(tmp_path):
+    """A finished case whose scene has changed since (here its recorded scene is edited, which is
+    the same comparison) is moved to stale/ and run again; an unchanged one is read back."""
+    case = _tiny()
+    execute([case], tmp_path, workers=1, progress=False)
+    ran = tmp_path / "cases" / case.id / "run" / "scene.toml"
+    text = ran.read_text()
+    ran.write_text(text + "\n# a comment is not a change\n")
+    stamp = (tmp_path / "cases" / case.id / RESULT).stat().st_mtime_ns
+    execute([case], tmp_path, workers=1, progress=False)
+    assert (tmp_path / "cases" / case.id / RESULT).stat().st_mtime_ns == stamp
+    assert "density = 1000.0" in text
+    ran.write_text(text.replace("density = 1000.0", "density = 998.0"))
+    res = execute([case], tmp_path, workers=1, progress=False)
+    assert res[0]["status"] == "completed"
+    stale = list((tmp_path / "stale").iterdir())
+    assert len(stale) == 1 and "density = 998.0" in (stale[0] / "run" / "scene.toml").read_text()
+    assert "density = 1000.0" in ran.read_text()  # the new run, on today's scene
+
+
 def test_sweep_runs_on_a_dask_scheduler(tmp_path):
     distributed = pytest.importorskip("distributed")
     # In-process workers: the Client/scheduler path without spawning interpreters (a real cluster's

@@ -163,8 +163,9 @@ def test_short_comparison_writes_the_report(compared):
     assert saved["metrics"]["Qt_in_seed_regime_mps"]["seed_regime"] == "plunging"
     assert "<table>" in (root / "report.html").read_text()
     assert set(saved["wall_time"]) == {"mps_s", "interFoam_s", "comparison_s"}
-    assert saved["turbulence_closure"] == {"mps": "laminar", "interFoam": "laminar"}
-    assert "Turbulence: MPS laminar, interFoam laminar." in (root / "report.md").read_text()
+    # The scene declares k-epsilon, and both solvers run it.
+    assert saved["turbulence_closure"] == {"mps": "k_epsilon", "interFoam": "k_epsilon"}
+    assert "Turbulence: MPS k_epsilon, interFoam k_epsilon." in (root / "report.md").read_text()
 
 
 @needs_foam

@@ -9,6 +9,7 @@ import pytest
 
 from mps import EFFECTS, Simulation
 from mps import _kernels as K
+from mps._effects import TURBULENCE_CLOSURES
 from mps._scene import Effects
 
 from .conftest import scene
@@ -50,10 +51,11 @@ def test_no_effects_no_motion():
     assert not any(k.startswith("effect.") for k in sim.timers)
 
 
+@pytest.mark.parametrize("closure", sorted(TURBULENCE_CLOSURES))
 @pytest.mark.parametrize("name", sorted(EFFECTS))
-def test_every_registered_effect_describes_itself(name):
+def test_every_registered_effect_describes_itself(name, closure):
     s = scene("still_tank", "geometry.d0=0.02", "geometry.tank.side_walls=false",
-              "effects.periodic={x0=0.0,length=0.4,drop=0.0}", "effects.turbulence={}")
+              "effects.periodic={x0=0.0,length=0.4,drop=0.0}", f'effects.turbulence={{model="{closure}"}}')
     sim = Simulation(s)
     eff = [e for e in sim.effects if e.name == name]
     assert eff and eff[0].describe()
@@ -96,3 +98,96 @@ def test_bad_turbulence_values_name_the_key(override, key):
 
     with pytest.raises(SceneError, match=f"effects.turbulence.{key}"):
         scene("still_tank", override)
+
+
+# ---------------------------------------------------------------------------------------------
+# The k-epsilon closure (both solvers; MPS: mps._effects.KEpsilon).
+
+def _k_epsilon_sim(*over):
+    s = scene("still_tank", "geometry.d0=0.01", "run.frames=false", 'effects.turbulence={model="k_epsilon"}', *over)
+    sim = Simulation(s)
+    return sim, next(e for e in sim.effects if e.name == "turbulence")
+
+
+def test_k_epsilon_decays_as_homogeneous_turbulence():
+    """No strain, uniform k and eps: dk/dt = -eps, deps/dt = -C2 eps^2/k, whose solution is
+    k = k0 (1 + t/tau)^-n with n = 1/(C2 - 1), tau = n k0/eps0 (the classical decay law the C2
+    constant is fitted to).  Advanced by the kernel alone, no wall (wall distance inf)."""
+    sim, eff = _k_epsilon_sim()
+    n = sim.n_fluid
+    k0, e0, dt, steps = 1.0e-2, 1.0e-2, 1.0e-3, 1000
+    k, eps = np.full(n, k0), np.full(n, e0)
+    zero, far = np.zeros(n), np.full(n, np.inf)
+    for _ in range(steps):
+        kn, en = np.empty(n), np.empty(n)
+        K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, eff.re_lap, eff.lap_coeff, eff.nu, k, eps, zero,
+                            far, eff.WALL_LAYER * eff.d0, dt, eff.C_MU, eff.C1, eff.C2, eff.SIGMA_K,
+                            eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, kn, en)
+        k, eps = kn, en
+    m = 1.0 / (eff.C2 - 1.0)
+    tau = m * k0 / e0
+    t = steps * dt
+    # The sinks are taken implicitly (first order in dt): at dt/tau = 1e-3 over 1000 steps the
+    # lag is ~0.1 %; 1 % leaves room and still tells a wrong exponent (C2 1.92 vs 1.8: 6 %).
+    assert np.allclose(k, k0 * (1 + t / tau) ** -m, rtol=1e-2)
+    assert np.allclose(eps, e0 * (1 + t / tau) ** (-m - 1), rtol=1e-2)
+
+
+def test_k_epsilon_strain_and_wall_function():
+    """u = (gamma y, 0): 2 S:S = gamma^2 on fully surrounded particles (exact lattice gradient of a
+    linear field); next to a wall eps is the log-law value C_mu^0.75 k^1.5 / (kappa y)."""
+    sim, eff = _k_epsilon_sim()
+    gamma = 3.0
+    sim.vel[: sim.n_fluid, 0] = gamma * sim.pos[: sim.n_fluid, 1]
+    sim.vel[sim.n_fluid:] = 0.0
+    sim.step_dt = 1.0e-3
+    eff.accelerate(sim, np.zeros((sim.n_fluid, 2)))
+    x, y = sim.pos[: sim.n_fluid].T
+    inner = (x > 0.06) & (x < 0.34) & (y > 0.06) & (y < 0.14)
+    assert np.allclose(eff._strain2[inner], gamma**2, rtol=1e-9)  # round-off only, as the Smagorinsky test
+    near = eff._wall_dist < eff.WALL_LAYER * eff.d0
+    assert near.any() and not near[inner].any()
+    expected = eff.C_MU**0.75 * eff.k[near] ** 1.5 / (eff.KAPPA * eff._wall_dist[near])
+    assert np.allclose(eff.eps[near], expected, rtol=1e-12)
+    # Production P = nu_t gamma^2 raised k inside over one step (from the seed value 1e-4).
+    assert (eff.k[inner] > eff.K_INITIAL).all()
+
+
+def test_k_epsilon_eddy_viscosity_limits_the_time_step():
+    """The explicit stress needs dt <= 0.25 lambda / (d nu_t): a large nu_t shortens the step."""
+    sim, eff = _k_epsilon_sim()
+    assert sim.nominal_dt() == sim.scene.numerics.dt_max
+    eff._allocate(sim.n_fluid)
+    eff.nu_t[:] = 0.1  # m^2/s, far above the pool's ~1e-3
+    limit = 0.25 * sim.consts.lambda_lap / (2 * (0.1 + sim.scene.fluid.kinematic_viscosity))
+    assert sim.nominal_dt() == pytest.approx(limit) and limit < sim.scene.numerics.dt_max
+
+
+def test_k_epsilon_run_resumes_bit_for_bit(tmp_path):
+    """k and eps are part of the checkpoint: a resumed run is the uninterrupted one."""
+    over = ("geometry.d0=0.0146", "run.end_time=0.04", "run.output_interval=0.01", "run.frames=false",
+            'effects.turbulence={model="k_epsilon"}')
+    full = Simulation(scene("dam_break", *over))
+    full.run()
+    part = Simulation(scene("dam_break", *over, "run.checkpoint_wall_seconds=1e-9"), out=tmp_path)
+    part.run(until=0.02)
+    resumed = Simulation.resume(tmp_path)
+    resumed.run()
+    eff_full = next(e for e in full.effects if e.name == "turbulence")
+    eff_res = next(e for e in resumed.effects if e.name == "turbulence")
+    assert np.array_equal(resumed.vel, full.vel) and np.array_equal(eff_res.k, eff_full.k)
+    assert np.isfinite(eff_full.k).all() and (eff_full.k > 0).all() and (eff_full.eps > 0).all()
+
+
+def test_k_epsilon_fields_are_in_the_frames(tmp_path):
+    import meshio
+
+    s = scene("dam_break", "geometry.d0=0.0146", "run.end_time=0.02", "run.output_interval=0.01",
+              'effects.turbulence={model="k_epsilon"}')
+    sim = Simulation(s, out=tmp_path)
+    sim.run()
+    frame = sorted((tmp_path / "frames").glob("*.vtu"))[-1]
+    data = meshio.read(frame).point_data
+    nf = sim.n_fluid
+    for name in ("turbulent_kinetic_energy", "dissipation_rate", "eddy_viscosity"):
+        assert name in data and (data[name][:nf] > 0).all() and (data[name][nf:] == 0).all()

@@ -108,19 +108,20 @@ def _uniform_snapshots(fw, d0, u_surface, u_floor, times):
 
 
 @pytest.mark.parametrize(
-    "u_floor, regime",
+    "u_surface, u_floor, regime",
     [
-        (-0.3, "streaming"),  # a surface jet's eddy returns upstream along the floor
-        (-0.9, "streaming"),  # fast, but upstream: still the return current of a surface-driven eddy
-        (0.3, "plunging"),    # the floor flow runs downstream, as after a diving jet
-        (0.9, "plunging"),
+        (1.0, -0.3, "streaming"),  # a surface jet's eddy returns upstream along the floor
+        (1.0, -0.9, "streaming"),  # fast, but upstream: still the return current of a surface-driven eddy
+        (0.02, 0.0, "streaming"),  # a still lower pool (R ~ 0.002 < 0.02): the floor flow is not a dive
+        (1.0, 0.3, "plunging"),    # the floor flow runs downstream, as after a diving jet
+        (1.0, 0.9, "plunging"),
     ],
 )
-def test_regime_criterion_reads_the_velocity_field(u_floor, regime):
+def test_regime_criterion_reads_the_velocity_field(u_surface, u_floor, regime):
     s = scene("plunging")
     fw, d0 = s.fishway, s.geometry.d0
     times = [18.0 + 0.1 * k for k in range(11)]
-    snaps = _uniform_snapshots(fw, d0, 1.0, u_floor, times)
+    snaps = _uniform_snapshots(fw, d0, u_surface, u_floor, times)
     rows = [{"t": t, "crest_crossings": 100 * k, "mid_crossings": 100 * k, "q_crest_velocity": 0.01,
              "u_crest": 1.0} for k, t in enumerate(times)]
     out = analyse(s, rows, snaps, n0=6.0)

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from mps._scene import Rectangle
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
-from openfoam_cases._build import load_fishway_scene
+from openfoam_cases._build import RAS_MODELS, load_fishway_scene
 from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case
 from openfoam_cases._mesh import initial_alpha
 from openfoam_cases._tank import covered_fraction, first_crossing
@@ -282,7 +282,7 @@ def test_smagorinsky_coefficient_matches_the_mps_effect():
 def test_turbulence_is_modelled_only_when_the_scene_declares_it(tmp_path):
     from foamlib import FoamFile
 
-    laminar = _short_case(tmp_path, "laminar")
+    laminar = _short_case(tmp_path, "laminar", 1.0, 0.5, "effects.turbulence=false")
     assert FoamFile(laminar / "constant" / "turbulenceProperties")["simulationType"] == "laminar"
     assert not (laminar / "0" / "nut").exists()
     les = _short_case(tmp_path, "les", 1.0, 0.5, "effects.turbulence={smagorinsky=0.15, filter_width=3.1}")
@@ -294,17 +294,33 @@ def test_turbulence_is_modelled_only_when_the_scene_declares_it(tmp_path):
 
 
 @needs_foam
-def test_k_omega_sst_closure_is_written_and_runs(tmp_path):
+@pytest.mark.parametrize("model", sorted(RAS_MODELS))
+def test_ras_closure_is_written_and_runs(tmp_path, model):
     from foamlib import FoamFile
 
     from openfoam_cases._run import run_case
 
-    case = _short_case(tmp_path, "ras", 1.0, 0.5, 'effects.turbulence={model="k_omega_sst"}')
+    foam_name, second = RAS_MODELS[model]
+    case = _short_case(tmp_path, "ras", 1.0, 0.5, f'effects.turbulence={{model="{model}"}}')
     tp = FoamFile(case / "constant" / "turbulenceProperties")
-    assert tp["simulationType"] == "RAS" and tp["RAS", "RASModel"] == "kOmegaSST"
-    assert all((case / "0" / f).exists() for f in ("k", "omega", "nut"))
+    assert tp["simulationType"] == "RAS" and tp["RAS", "RASModel"] == foam_name
+    assert all((case / "0" / f).exists() for f in ("k", second, "nut"))
     s = run_case(case, progress=False, log=lambda *a: None)
+    # 1 s from rest: water has begun to pass the crest (the full run: 0.010-0.015 m^2/s);
+    # the water area is kept to the solver's tolerance (spray through the top is not expected yet).
     assert s["q_crest"] > 0.005 and abs(s["water_area_change"]) < 1e-4
+
+
+def test_k_epsilon_has_the_same_seed_values_in_both_solvers():
+    """interFoam's k and epsilon start from the values the MPS closure starts from."""
+    from foamlib import FoamFieldFile
+
+    from mps._effects import KEpsilon
+    from openfoam_cases._build import CLOSURES
+
+    k = FoamFieldFile(CLOSURES / "k_epsilon" / "0" / "k").internal_field
+    eps = FoamFieldFile(CLOSURES / "k_epsilon" / "0" / "epsilon").internal_field
+    assert float(k) == KEpsilon.K_INITIAL and float(eps) == KEpsilon.EPS_INITIAL
 
 
 def test_mps_refuses_a_closure_it_does_not_have():
@@ -313,7 +329,7 @@ def test_mps_refuses_a_closure_it_does_not_have():
     with pytest.raises(SceneError, match="effects.turbulence.model"):
         Simulation(scene("plunging", 'effects.turbulence={model="k_omega_sst"}'))
     with pytest.raises(SceneError, match="effects.turbulence.model"):
-        scene("plunging", 'effects.turbulence={model="k_epsilon"}')
+        scene("plunging", 'effects.turbulence={model="spalart_allmaras"}')
 
 
 # ---------------------------------------------------------------------------------------------

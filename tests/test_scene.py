@@ -35,6 +35,16 @@ def test_override_changes_value_and_type_checks():
     assert s.geometry.fluid[0].x == (0.0, 0.1)
 
 
+def test_an_effect_is_declared_and_undeclared_from_the_command_line():
+    s = scene("dam_break", 'effects.turbulence={model="k_epsilon"}')
+    assert s.effects.turbulence.model == "k_epsilon"
+    assert scene("dam_break", "effects.viscosity=false").effects.viscosity is None
+    laminar = scene("dam_break", 'effects.turbulence={model="k_epsilon"}', "effects.turbulence=false")
+    assert laminar.effects.turbulence is None and laminar == scene("dam_break")
+    with pytest.raises(SceneError, match="effects.viscosity"):
+        scene("dam_break", "effects.viscosity=true")  # only false undeclares; true is not a table
+
+
 @pytest.mark.parametrize(
     "override, key",
     [

@@ -105,7 +105,7 @@ def test_plunging_regime():
     print(f"plunging: Qt = {fw['Qt']:.3f}, R = {fw['R']:.2f} ({fw['regime']}), x_impact = {fw['x_impact']:.3f} m, "
           f"circulation upstream {fw['circulation_upstream']:.3g}, main {fw['circulation_main']:.3g} m^2/s")
     assert fw["Qt"] < 0.25  # Rajaratnam & Katopodis: plunging below 0.25 (seed: 0.24)
-    assert fw["regime"] == "plunging"  # from the velocity field (R >= 0.5), not from Qt
+    assert fw["regime"] == "plunging"  # from the velocity field (R > 0.02), not from Qt
     # Seed Fig. 4: the nappe hits the floor near x = 0.2 m; +-0.1 m (a fifth of the pool).
     assert 0.1 <= fw["x_impact"] <= 0.3
     # Clockwise eddy between the nappe and the upstream weir, counter-clockwise main eddy downstream.
@@ -156,7 +156,7 @@ def test_vof_24_s_ran_soundly(vof_run):
 def test_vof_plunging_regime():
     s = _vof("plunging")
     assert s["Qt"] < 0.25  # Rajaratnam & Katopodis: plunging below 0.25 (seed: 0.24)
-    assert s["regime"] == "plunging"  # the same field criterion as MPS (R >= 0.5)
+    assert s["regime"] == "plunging"  # the same field criterion as MPS (R > 0.02)
     assert 0.1 <= s["x_impact"] <= 0.3  # seed Fig. 4: the nappe hits the floor near x = 0.2 m
     assert s["circulation_upstream"] < 0 < s["circulation_main"]
 
