@@ -22,6 +22,7 @@ sys.path.insert(0, str(ROOT))
 import numba  # noqa: E402
 
 from mps import Simulation, load_scene  # noqa: E402
+from mps._output import atomic_write  # noqa: E402
 
 TARGET_S = {"plunging": 60.0, "streaming": 240.0}
 
@@ -35,8 +36,11 @@ def bench_scene(name: str, end_time: float) -> dict:
     summary = sim.run()
     wall = time.perf_counter() - t0
     target = TARGET_S[name] * end_time / 24.0
+    turb = s.effects.turbulence
     return {
         "scene": name,
+        "turbulence": "laminar" if turb is None else turb.model,
+        "measured": time.strftime("%Y-%m-%d"),
         "simulated_s": sim.t,
         "wall_s": wall,
         "target_wall_s": target,
@@ -65,13 +69,17 @@ def main() -> int:
         print(f"{name}: {r['wall_s']:.1f} s wall for {r['simulated_s']:.1f} s ({r['steps']} steps, "
               f"{r['particle_steps_per_second']:.0f} particle-steps/s); target {r['target_wall_s']:.0f} s: "
               f"{'met' if r['meets_target'] else 'NOT met'}", flush=True)
+    # The scenes not run this time keep their last figures (each result says when it was measured).
+    path = Path(args.out)
+    kept = json.loads(path.read_text()).get("results", []) if path.exists() else []
+    ran = {r["scene"] for r in results}
     out = {
         "benchmark": "fishway_24s",
         "machine": {"cpus": os.cpu_count(), "numba_threads": numba.get_num_threads(),
                     "python": platform.python_version(), "numba": numba.__version__},
-        "results": results,
+        "results": [r for r in kept if r.get("scene") not in ran] + results,
     }
-    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
+    atomic_write(path, json.dumps(out, indent=2) + "\n")
     print(f"written {args.out}")
     return 0
 

@@ -29,10 +29,14 @@ from openfoam_cases._run import run_case  # noqa: E402
 
 
 def figures(case: Path) -> dict:
+    from mps._scene import load_scene
+
     s = json.loads((case / "summary.json").read_text())
     per_s = s["wall_time_s"] / s["t"]
+    turb = load_scene(case / "scene.toml").effects.turbulence
     return {
         "scene": s["scene"],
+        "turbulence": "laminar" if turb is None else turb.model,
         "dx": s["dx"],
         "cells": s["cells"],
         "np": s["np"],
@@ -72,8 +76,8 @@ def main() -> int:
     results = json.loads(a.out.read_text()) if a.out.exists() else {}
     block = results.setdefault("interFoam_fishway", {})
     block["machine"] = {"platform": platform.platform(), "cpus": os.cpu_count()}
-    block["note"] = ("interFoam v1912 (Debian), laminar, maxCo = maxAlphaCo = 0.5; wall time of interFoam alone; "
-                     "one case at a time")
+    block["note"] = ("interFoam v1912 (Debian), the scene's turbulence closure (per point), maxCo = maxAlphaCo = 0.5; "
+                     "wall time of interFoam alone; one case at a time")
     for p in points:
         block.setdefault(p["scene"], {})[f"dx={p['dx']:g}"] = p
         print(f"{p['scene']} dx = {p['dx']:g} m: {p['cells']} cells, {p['steps']} steps, {p['wall_time_s']:.0f} s "

@@ -67,10 +67,18 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
             mps_d0, vof_dx, t_end = (0.05 / 3, 0.0125), (0.01,), 2.0
         else:
             sets = ()
-            mps_d0, vof_dx, t_end = (0.05 / 3, 0.0125, 0.01, 0.05 / 7), (0.01, 0.005), 24.0
+            mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name], (0.01, 0.005), 24.0
         cases += [Case(name, "mps", path, d, t_end, sets=sets, label=f"d0 {1e3 * d:.3g} mm") for d in mps_d0]
         cases += [Case(name, "interFoam", path, d, t_end, sets=sets, label=f"dx {1e3 * d:.3g} mm") for d in vof_dx]
     return cases
+
+
+FISHWAY_MPS_D0 = {
+    "plunging": (0.05 / 3, 0.0125, 0.01, 0.05 / 7),
+    "streaming": (0.02, 0.04 / 3, 0.01, 0.008),
+}
+"""MPS levels (m) of each fishway: the drop (0.05 / 0.04 m), the pool, weir and crest lengths must
+be whole numbers of d0 (the scene refuses others), so the two scenes have their own ladders."""
 
 
 # ---------------------------------------------------------------------------------------------

@@ -49,6 +49,22 @@ def test_plans_name_every_case_once_and_meet_the_issue():
     assert len({c.id for c in plan(quick=True)}) == len(plan(quick=True))
 
 
+def test_every_fishway_level_is_one_its_scene_accepts():
+    """Each fishway case of the full sweep (both scenes) makes a valid scene: the MPS d0 fits the
+    pool's lengths, the interFoam dx its mesh (a level that does not would only fail in the run)."""
+    from compare._sweep import ROOT, _mps_sets
+    from mps import load_scene
+    from openfoam_cases import PoolMesh
+
+    for c in plan(scenes=("plunging", "streaming")):
+        if c.group not in ("plunging", "streaming"):
+            continue
+        if c.solver == "mps":
+            assert load_scene(ROOT / c.scene, _mps_sets(c)).geometry.d0 == c.resolution
+        else:
+            PoolMesh.of(load_scene(ROOT / c.scene, list(c.sets)).fishway, c.resolution)
+
+
 def _tiny(option: str = "") -> Case:
     sets = (option,) if option else ()
     # a/5 for 0.08 s (T = 0.93: two measured points with the release shift too): well under a second.

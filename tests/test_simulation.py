@@ -19,10 +19,12 @@ from .conftest import ROOT, SCENES, scene
 A = 0.146  # m, column width of scenes/dam_break.toml
 
 
-@pytest.fixture(scope="module")
-def dam_break_run():
-    """The dam break at a/16 (16 x 32 fluid particles) through the impact on the far wall (T = 5.2)."""
-    s = scene("dam_break", "geometry.d0=0.009125", "run.frames=false", "run.end_time=0.45")
+@pytest.fixture(scope="module", params=["laminar", "k_epsilon"])
+def dam_break_run(request):
+    """The dam break at a/16 (16 x 32 fluid particles) through the impact on the far wall (T = 5.2),
+    laminar (the scene) and with the k-epsilon closure (a hard case for it: the impact's strain)."""
+    closure = [] if request.param == "laminar" else ['effects.turbulence={model="k_epsilon"}']
+    s = scene("dam_break", "geometry.d0=0.009125", "run.frames=false", "run.end_time=0.45", *closure)
     sim = Simulation(s)
     summary = sim.run()
     return sim, summary
