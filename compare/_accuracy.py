@@ -67,7 +67,7 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
             mps_d0, vof_dx, t_end = (0.05 / 3, 0.0125), (0.01,), 2.0
         else:
             sets = ()
-            mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name], (0.01, 0.005), 24.0
+            mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name], FISHWAY_VOF_DX[name], 24.0
         cases += [Case(name, "mps", path, d, t_end, sets=sets, label=f"d0 {1e3 * d:.3g} mm") for d in mps_d0]
         cases += [Case(name, "interFoam", path, d, t_end, sets=sets, label=f"dx {1e3 * d:.3g} mm") for d in vof_dx]
     return cases
@@ -79,6 +79,13 @@ FISHWAY_MPS_D0 = {
 }
 """MPS levels (m) of each fishway: the drop (0.05 / 0.04 m), the pool, weir and crest lengths must
 be whole numbers of d0 (the scene refuses others), so the two scenes have their own ladders."""
+FISHWAY_VOF_DX = {
+    "plunging": (0.01, 0.005),
+    "streaming": (0.02, 0.01, 0.005),
+}
+"""interFoam levels (m), likewise whole fractions of every length: the plunging pool (drop 0.05 m,
+weir 0.04 m thick) allows no cell coarser than 0.01 m, and its next finer level, 0.0025 m, costs
+about 8x the 0.005 m run (~2 hours here): not in the default sweep."""
 
 
 # ---------------------------------------------------------------------------------------------
