@@ -132,6 +132,7 @@ class KEpsilon:
         self.nu_t = self.C_MU * self.k**2 / self.eps
         self._strain2 = np.zeros(n)
         self._wall_dist = np.zeros(n)
+        self._next = (np.empty(n), np.empty(n))  # the advanced k and eps, swapped in each step
 
     def state(self) -> dict:
         """Arrays a checkpoint must keep (the particles' k and epsilon)."""
@@ -160,13 +161,16 @@ class KEpsilon:
             self._allocate(n)
         K.strain_and_wall_distance(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd,
                                    self.grad_coeff, self._strain2, self._wall_dist)
-        k_new, eps_new = np.empty(n), np.empty(n)
+        k_new, eps_new = self._next
         K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, self.re_lap, self.lap_coeff, self.nu, self.k,
                             self.eps, self._strain2, self._wall_dist, self.WALL_LAYER * self.d0, sim.step_dt,
                             self.C_MU, self.C1, self.C2, self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN,
                             self.EPS_MIN, k_new, eps_new)
+        self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
-        self.nu_t = self.C_MU * self.k**2 / self.eps
+        np.multiply(self.k, self.k, out=self.nu_t)
+        self.nu_t *= self.C_MU
+        self.nu_t /= self.eps
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve,
                                     self.re_lap, self.lap_coeff, self.nu_t, acc)
 

@@ -198,38 +198,49 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
         acc[i, 1] += coeff * ay
 
 
+@njit(cache=True)
+def _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff):
+    """Particle i's 2 S:S, S the strain rate from the MPS velocity gradient
+    (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours within ``re`` (walls at
+    rest), and its squared distance to the nearest wall particle among the neighbours (inf if none)."""
+    xi = pos[i, 0]
+    yi = pos[i, 1]
+    gxx = 0.0
+    gxy = 0.0
+    gyx = 0.0
+    gyy = 0.0
+    dmin2 = np.inf
+    for k in range(start[i], start[i + 1]):
+        j = nbr[k]
+        if j >= n_solve:
+            continue
+        dx = pos[j, 0] + images[img[k], 0] - xi
+        dy = pos[j, 1] + images[img[k], 1] - yi
+        r2 = dx * dx + dy * dy
+        if j >= n_fluid and r2 < dmin2:
+            dmin2 = r2
+        if r2 < re * re:
+            r2 = max(r2, (_R_FLOOR * re) ** 2)
+            f = weight(np.sqrt(r2), re) / r2
+            dux = vel[j, 0] - vel[i, 0]
+            duy = vel[j, 1] - vel[i, 1]
+            gxx += f * dux * dx
+            gxy += f * dux * dy
+            gyx += f * duy * dx
+            gyy += f * duy * dy
+    sxx = grad_coeff * gxx
+    syy = grad_coeff * gyy
+    sxy = 0.5 * grad_coeff * (gxy + gyx)
+    return 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy), dmin2
+
+
 @njit(cache=True, parallel=True)
 def eddy_viscosity(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, cs_delta2, out):
     """Smagorinsky sub-particle-scale viscosity nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai
-    2001), |S| = sqrt(2 S_ab S_ab), S the strain rate from the MPS gradient of the velocity,
-    (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours (walls at rest)."""
+    2001), |S| = sqrt(2 S_ab S_ab) (``_strain2_and_wall_distance2``)."""
     for i in prange(n_fluid):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        gxx = 0.0
-        gxy = 0.0
-        gyx = 0.0
-        gyy = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if j >= n_solve:
-                continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 < re * re:
-                r2 = max(r2, (_R_FLOOR * re) ** 2)
-                f = weight(np.sqrt(r2), re) / r2
-                dux = vel[j, 0] - vel[i, 0]
-                duy = vel[j, 1] - vel[i, 1]
-                gxx += f * dux * dx
-                gxy += f * dux * dy
-                gyx += f * duy * dx
-                gyy += f * duy * dy
-        sxx = grad_coeff * gxx
-        syy = grad_coeff * gyy
-        sxy = 0.5 * grad_coeff * (gxy + gyx)
-        out[i] = cs_delta2 * np.sqrt(2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy))
+        s2, _ = _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff)
+        out[i] = cs_delta2 * np.sqrt(s2)
 
 
 @njit(cache=True, parallel=True)
@@ -260,40 +271,12 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
 
 @njit(cache=True, parallel=True)
 def strain_and_wall_distance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, strain2, wall_dist):
-    """Per fluid particle: 2 S:S, S the strain rate from the MPS velocity gradient
-    (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours within ``re`` (walls at
-    rest), and the distance to the nearest wall particle among the neighbours (inf if none)."""
+    """Per fluid particle: 2 S:S and the distance to the nearest wall particle among the neighbours
+    (inf if none), ``_strain2_and_wall_distance2``."""
     for i in prange(n_fluid):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        gxx = 0.0
-        gxy = 0.0
-        gyx = 0.0
-        gyy = 0.0
-        dmin2 = np.inf
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if j >= n_solve:
-                continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if j >= n_fluid and r2 < dmin2:
-                dmin2 = r2
-            if r2 < re * re:
-                r2 = max(r2, (_R_FLOOR * re) ** 2)
-                f = weight(np.sqrt(r2), re) / r2
-                dux = vel[j, 0] - vel[i, 0]
-                duy = vel[j, 1] - vel[i, 1]
-                gxx += f * dux * dx
-                gxy += f * dux * dy
-                gyx += f * duy * dx
-                gyy += f * duy * dy
-        sxx = grad_coeff * gxx
-        syy = grad_coeff * gyy
-        sxy = 0.5 * grad_coeff * (gxy + gyx)
-        strain2[i] = 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy)
-        wall_dist[i] = np.sqrt(dmin2)
+        s2, d2 = _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff)
+        strain2[i] = s2
+        wall_dist[i] = np.sqrt(d2)
 
 
 @njit(cache=True, parallel=True)
