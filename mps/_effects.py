@@ -163,7 +163,7 @@ class KEpsilon:
                                    self.grad_coeff, self._strain2, self._wall_dist)
         k_new, eps_new = self._next
         K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, self.re_lap, self.lap_coeff, self.nu, self.k,
-                            self.eps, self._strain2, self._wall_dist, self.WALL_LAYER * self.d0, sim.step_dt,
+                            self.eps, self.nu_t, self._strain2, self._wall_dist, self.WALL_LAYER * self.d0, sim.step_dt,
                             self.C_MU, self.C1, self.C2, self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN,
                             self.EPS_MIN, k_new, eps_new)
         self._next = (self.k, self.eps)

@@ -280,7 +280,7 @@ def strain_and_wall_distance(pos, vel, images, start, nbr, img, n_fluid, n_solve
 
 
 @njit(cache=True, parallel=True)
-def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, k, eps, strain2, wall_dist,
+def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, k, eps, nu_t, strain2, wall_dist,
                       wall_layer, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min, k_out, eps_out):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
@@ -288,15 +288,15 @@ def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, 
         Dk/Dt   = P - eps + div((nu + nu_t/sigma_k) grad k),
         Deps/Dt = (eps/k)(C1 P - C2 eps) + div((nu + nu_t/sigma_eps) grad eps),
 
-    P = nu_t 2 S:S, nu_t = C_mu k^2/eps.  Diffusion by the Laplacian model with the pair's mean
-    diffusivity over fluid neighbours only (zero flux through walls and the free surface); the
-    sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
+    P = nu_t 2 S:S, nu_t = C_mu k^2/eps (passed in, of the k and eps passed).  Diffusion by the
+    Laplacian model with the pair's mean diffusivity over fluid neighbours only (zero flux through
+    walls and the free surface); the sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
     ``wall_layer`` of a wall particle eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
     standard wall function (OpenFOAM's epsilonWallFunction), y the distance to that particle."""
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
-        nut_i = c_mu * k[i] * k[i] / eps[i]
+        nut_i = nu_t[i]
         dk = 0.0
         de = 0.0
         for m in range(start[i], start[i + 1]):
@@ -308,7 +308,7 @@ def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, 
             r2 = dx * dx + dy * dy
             if r2 < re * re:
                 w = weight(np.sqrt(r2), re)
-                nut_ij = 0.5 * (nut_i + c_mu * k[j] * k[j] / eps[j])
+                nut_ij = 0.5 * (nut_i + nu_t[j])
                 dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                 de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
         production = nut_i * strain2[i]

@@ -120,9 +120,9 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
     zero, far = np.zeros(n), np.full(n, np.inf)
     for _ in range(steps):
         kn, en = np.empty(n), np.empty(n)
-        K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, eff.re_lap, eff.lap_coeff, eff.nu, k, eps, zero,
-                            far, eff.WALL_LAYER * eff.d0, dt, eff.C_MU, eff.C1, eff.C2, eff.SIGMA_K,
-                            eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, kn, en)
+        K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, eff.re_lap, eff.lap_coeff, eff.nu, k, eps,
+                            eff.C_MU * k**2 / eps, zero, far, eff.WALL_LAYER * eff.d0, dt, eff.C_MU, eff.C1, eff.C2,
+                            eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, kn, en)
         k, eps = kn, en
     m = 1.0 / (eff.C2 - 1.0)
     tau = m * k0 / e0
