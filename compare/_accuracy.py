@@ -74,7 +74,7 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
 
 
 FISHWAY_MPS_D0 = {
-    "plunging": (0.05 / 3, 0.0125, 0.01, 0.05 / 7),
+    "plunging": (0.05 / 3, 0.0125, 0.01, 0.05 / 7, 0.005),
     "streaming": (0.02, 0.04 / 3, 0.01, 0.008),
 }
 """MPS levels (m) of each fishway: the drop (0.05 / 0.04 m), the pool, weir and crest lengths must

@@ -12,8 +12,14 @@ runs in +x and gravity is the scene's, not split: the steps make the slope):
 - pool i (i = 0..N-1): water column x in [i Lp, i Lp + Lp - t] over its floor y = -i Delta,
   weir x in [i Lp + Lp - t, (i + 1) Lp] up to its crest y = P - i Delta;
 - the upstream wall of pool 0 rises to P + Delta (the crest of the pool before it); above it the
-  inlet (stock ``variableHeightFlowRate`` / ``variableHeightFlowRateInletVelocity``: the flow rate
-  is imposed on the part of the face that is water);
+  inlet, a band of water ``inlet_depth`` deep (the critical depth (q^2/g)^(1/3) rounded up to whole
+  cells, at least two) with a uniform velocity q / inlet_depth (stock ``flowRateInletVelocity``,
+  alpha = 1, ``fixedFluxPressure``), so every face of it carries water at the imposed rate; the wall
+  goes on above it.  Why not the stock ``variableHeightFlowRate`` pair, which imposes the rate on the
+  wet part of a taller face: it decides a face's alpha from the sign of the last flux, so a
+  part-wet top cell flips dry and wet on alternate steps and carries air, and at one or two wet
+  cells the water delivered fell to 0.90 of the rate asked (measured, k-epsilon plunging pool,
+  dx = 0.01 m);
 - past the last weir an outfall chamber ``OUTFALL`` long whose floor (y = -N Delta) and far side
   are open to the atmosphere: the nappe falls out freely;
 - the top is the periodic mesh's top (P + k Delta over pool 0's floor), so every pool has at least
@@ -58,15 +64,23 @@ class CascadeMesh:
     top: float
     dx: float
     pools: int
+    inlet_depth: float
+    """m: depth of the inlet band over the crest height P + Delta (whole cells)."""
 
     @classmethod
-    def of(cls, fw, dx: float, pools: int) -> "CascadeMesh":
+    def of(cls, fw, dx: float, pools: int, inflow: float = 0.0, g: float = 9.81) -> "CascadeMesh":
+        """The mesh of ``pools`` pools fed with ``inflow`` (m^2/s) under gravity ``g`` (m/s^2)."""
         if not isinstance(pools, int) or pools < MIN_POOLS:
             raise CaseError(f"--cascade: the cascade needs at least {MIN_POOLS} pools (the middle one far from "
                             f"both ends), got {pools!r}")
         periodic = PoolMesh.of(fw, dx)  # the same dx checks, the same top
         _cells(OUTFALL, dx, "cascade outfall length (0.2 m)")
-        return cls(fw.pool_length, fw.weir_thickness, fw.weir_height, fw.drop, periodic.top, dx, pools)
+        critical = (inflow**2 / g) ** (1 / 3) if inflow > 0 and g > 0 else 0.0
+        depth = max(2, math.ceil(critical / dx - 1e-9)) * dx
+        if fw.weir_height + fw.drop + depth > periodic.top - dx + 1e-12:
+            raise CaseError(f"--inflow: {inflow:g} m^2/s needs an inlet {depth:g} m deep over the crest, more than "
+                            f"the air above it (fishway.top = {periodic.top:g} m)")
+        return cls(fw.pool_length, fw.weir_thickness, fw.weir_height, fw.drop, periodic.top, dx, pools, depth)
 
     @property
     def x_levels(self) -> list[float]:
@@ -82,6 +96,7 @@ class CascadeMesh:
         ys = {self.top}
         ys |= {-i * D for i in range(self.pools + 1)}
         ys |= {P - i * D for i in range(-1, self.pools)}
+        ys.add(P + D + self.inlet_depth)
         return sorted(round(y, 12) for y in ys)
 
     def floor(self, x_mid: float) -> float:
@@ -131,7 +146,7 @@ class CascadeMesh:
             right = [h[1], h[2], h[6], h[5]]
             bottom = [h[0], h[1], h[5], h[4]]
             top = [h[3], h[7], h[6], h[2]]
-            if i == 0 and Y[j] >= self.weir_height + self.drop - 1e-12:
+            if i == 0 and -1e-12 <= Y[j] - self.weir_height - self.drop < self.inlet_depth - 1e-12:
                 inlet.append(left)
             if j == j_top:
                 atmosphere.append(top)
@@ -167,9 +182,10 @@ def build_cascade_case(scene: Scene, dx: float, out: str | Path, pools: int, inf
         periodic_case = str(Path(periodic_case).resolve())
     if inflow is None:
         raise CaseError("--inflow: give the discharge (m^2/s) or --match a finished periodic case")
-    mesh = CascadeMesh.of(fw, dx, pools)
     if not (isinstance(inflow, (int, float)) and inflow > 0 and math.isfinite(inflow)):
         raise CaseError(f"--inflow: the discharge per unit width must be a positive number of m^2/s, got {inflow!r}")
+    g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
+    mesh = CascadeMesh.of(fw, dx, pools, float(inflow), math.hypot(*g))
     check_end_time(end_time)
     # Full gravity, no split: the steps make the slope.
     return write_case_atomically(out, lambda case: _write(case, scene, mesh, inflow, end_time, periodic_case),
@@ -184,7 +200,8 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
     write_fluid(case, scene, g)
     write_turbulence(case, scene, dx)  # the periodic pool's closure (its inlet takes the seed k, eps/omega)
-    FoamFieldFile(case / "0" / "U")["boundaryField", "inlet", "flowRate"] = float(inflow * dx)  # m^3/s: dz = dx
+    rate = float(inflow * dx)  # m^3/s: dz = dx
+    FoamFieldFile(case / "0" / "U")["boundaryField", "inlet", "volumetricFlowRate"] = rate
 
     t_end = float(end_time if end_time is not None else scene.run.end_time)
     cd = FoamFile(case / "system" / "controlDict")
@@ -223,10 +240,9 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     over_floor = centres.copy()
     over_floor[:, 1] += pool * D  # height over the own pool's floor
     alpha = np.where(pool < mesh.pools, initial_alpha(over_floor, fw.fill_depth, dx), 0.0)
-    # Pool 0 stands up to the critical depth over its upstream crest: the inlet's flow-rate condition
-    # spreads the inflow over the wet part of the inlet face, and a dry face divides by zero (SIGFPE).
-    g_abs = math.hypot(*g)
-    level0 = max(fw.fill_depth, P + D + max((inflow**2 / g_abs) ** (1 / 3), dx))
+    # Pool 0 starts full to the top of the inlet band, so the inflow enters water from the first step
+    # (the spin-up is shorter; the developed period is long after that water has drained).
+    level0 = max(fw.fill_depth, P + D + mesh.inlet_depth)
     first = pool == 0
     alpha[first] = initial_alpha(over_floor[first], level0, dx)
     FoamFieldFile(case / "0" / "alpha.water").internal_field = alpha
@@ -235,7 +251,8 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
         "cells": int(len(centres)), "cells_expected": mesh.n_cells, "pools": mesh.pools,
         "inflow": float(inflow), "end_time": t_end, "output_interval": float(scene.run.output_interval),
         "developed_from": float(fw.developed_from), "top": mesh.top, "periodic_case": periodic_case,
-        "water_area_initial": float(alpha.sum() * dx * dx), "first_pool_level": level0, "wall_time_s": 0.0,
+        "water_area_initial": float(alpha.sum() * dx * dx), "first_pool_level": level0,
+        "inlet_depth": mesh.inlet_depth, "inlet_velocity": float(inflow / mesh.inlet_depth), "wall_time_s": 0.0,
     }
     if info["cells"] != mesh.n_cells:
         raise CaseError(f"{case}: blockMesh made {info['cells']} cells, the block structure has {mesh.n_cells}")
@@ -296,14 +313,21 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
         "crest q per pool "
         + ", ".join(f"{v:.4g}" for v in q)
         + (f"; middle pool against the periodic pool: surface RMS {c['surface_rms']:.4f} m against scatter "
-           f"{c['scatter_rms']:.4f} m, {100 * c['within_scatter']:.0f} % of stations within it" if c else ""))
+           f"{c['scatter_rms']:.4f} m (tolerance {c['surface_tolerance']:.4f} m), {100 * c['within_scatter']:.0f} % "
+           "of stations within it" if c else ""))
     return summary
+
+
+SURFACE_RESOLUTION = 0.5
+"""Cells: the least surface difference the check can tell, half a cell (the alpha = 0.5 line of one
+surface on two meshes moves by up to that); a steady flow has almost no temporal scatter."""
 
 
 def cascade_check(cascade: dict, periodic: dict, fw) -> dict:
     """The middle pool against the periodic pool, station by station on the pool (weir excluded):
     the RMS difference of the mean surfaces against the RMS of their combined temporal scatter
-    sqrt(std_c^2 + std_p^2), and the share of stations whose difference is within it."""
+    sqrt(std_c^2 + std_p^2), floored at SURFACE_RESOLUTION cells, and the share of stations whose
+    difference is within it."""
     xc = np.asarray(cascade["surface_x"])
     xp = np.asarray(periodic["surface_x"], float)
     ec, sc = np.asarray(cascade["surface_mean"], float), np.asarray(cascade["surface_std"], float)
@@ -312,12 +336,17 @@ def cascade_check(cascade: dict, periodic: dict, fw) -> dict:
     pool = (xc < fw.pool_length - fw.weir_thickness) & np.isfinite(ec) & np.isfinite(ep)
     diff = ec[pool] - ep[pool]
     scatter = np.sqrt(sc[pool] ** 2 + sp[pool] ** 2)
+    floor = SURFACE_RESOLUTION * float(cascade["dx"])
+    scatter_rms = float(np.sqrt(np.mean(scatter**2)))
+    tolerance = max(scatter_rms, floor)
     return {
         "stations": int(pool.sum()),
         "surface_rms": float(np.sqrt(np.mean(diff**2))),
-        "scatter_rms": float(np.sqrt(np.mean(scatter**2))),
-        "within_scatter": float(np.mean(np.abs(diff) <= scatter)),
-        "agrees": bool(np.sqrt(np.mean(diff**2)) <= np.sqrt(np.mean(scatter**2))),
+        "scatter_rms": scatter_rms,
+        "resolution_floor": floor,
+        "surface_tolerance": tolerance,
+        "within_scatter": float(np.mean(np.abs(diff) <= np.maximum(scatter, floor))),
+        "agrees": bool(np.sqrt(np.mean(diff**2)) <= tolerance),
         "periodic_q": periodic["q_crest"],
         "inflow_over_periodic_q": cascade["inflow_measured"] / periodic["q_crest"],
         "middle_pool_q": cascade["q_crest_per_pool"][cascade["middle_pool"]],

@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from mps._scene import Rectangle
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
 from openfoam_cases._build import RAS_MODELS, load_fishway_scene
-from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case
+from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case, cascade_check
 from openfoam_cases._mesh import initial_alpha
 from openfoam_cases._tank import covered_fraction, first_crossing
 
@@ -347,8 +347,29 @@ def test_cascade_mesh_is_the_pools_in_a_row():
     expected += round(OUTFALL / dx) * round((top + n * D) / dx)               # the outfall chamber
     assert m.n_cells == expected
     patches = dict(m.block_mesh_dict()["boundary"])
-    # The inlet is pool 0's upstream face above the crest of the pool before it (P + Delta).
-    assert len(patches["inlet"]["faces"]) == len([y for y in m.y_levels if y >= P + D - 1e-12]) - 1
+    # The inlet is a band of pool 0's upstream face over the crest of the pool before it (P + Delta):
+    # two cells at least, the critical depth rounded up to whole cells.
+    assert m.inlet_depth == pytest.approx(2 * dx)
+    assert len(patches["inlet"]["faces"]) == 1 and P + D + m.inlet_depth in m.y_levels
+    q = 0.03  # critical depth (q^2/g)^(1/3) = 0.045 m -> 5 cells
+    assert CascadeMesh.of(fw, dx, n, q, 9.81).inlet_depth == pytest.approx(5 * dx)
+    assert CascadeMesh.of(fw, dx, n, q, 9.81).n_cells == expected  # the band splits blocks, not cells
+
+
+@pytest.mark.parametrize(("shift", "scatter", "agrees"), [(0.0, 0.0, True), (0.004, 0.0, True),
+                                                        (0.006, 0.0, False), (0.006, 0.01, True)])
+def test_cascade_check_judges_the_surface_against_scatter_or_half_a_cell(shift, scatter, agrees):
+    # dx = 0.01 m: a steady pair (no scatter) agrees within half a cell (5 mm), a scattered one within
+    # its scatter; the RMS difference of a uniformly shifted surface is the shift.
+    fw = scene("plunging").fishway
+    x = np.linspace(0.01, 0.49, 25)
+    eta = 0.2 + 0.01 * np.sin(8 * x)
+    periodic = {"surface_x": x.tolist(), "surface_mean": eta.tolist(), "surface_std": [0.0] * 25, "q_crest": 0.01}
+    cascade = {"surface_x": x.tolist(), "surface_mean": (eta + shift).tolist(), "surface_std": [scatter] * 25,
+               "dx": 0.01, "inflow_measured": 0.01, "q_crest_per_pool": [0.01] * 5, "middle_pool": 2}
+    c = cascade_check(cascade, periodic, fw)
+    assert c["surface_rms"] == pytest.approx(shift, abs=1e-12)
+    assert c["agrees"] is agrees
 
 
 @pytest.mark.parametrize("pools", [4, 0])
@@ -362,7 +383,10 @@ def test_cascade_case_runs_and_reports_each_pool(tmp_path):
     # 0.3 s of the 5-pool cascade fed with a known inflow: the case runs, every crest has a flux
     # series and the summary measures the middle pool (the physics check is make-free: README).
     sc = load_fishway_scene(SCENES / "plunging.toml", ["fishway.developed_from=0.1"])
-    c = build_cascade_case(sc, 0.01, tmp_path / "cascade", 5, inflow=0.02, end_time=0.3)
+    # q = 0.0069 m^2/s: critical depth 0.017 m, so the old variable-height inlet had a part-wet top cell
+    # and delivered 0.9955 of the rate over these 0.3 s (0.90 in the developed k-epsilon pool).
+    q = 0.0069
+    c = build_cascade_case(sc, 0.01, tmp_path / "cascade", 5, inflow=q, end_time=0.3)
     info = json.loads((c / "case.json").read_text())
     assert info["kind"] == "cascade" and info["cells"] == info["cells_expected"]
     r = subprocess.run([sys.executable, "-m", "openfoam_cases", "run", str(c), "--no-progress"],
@@ -371,3 +395,6 @@ def test_cascade_case_runs_and_reports_each_pool(tmp_path):
     s = json.loads((c / "summary.json").read_text())
     assert len(s["q_crest_per_pool"]) == 5 and all(math.isfinite(q) for q in s["q_crest_per_pool"])
     assert s["middle_pool"] == 2 and np.isfinite(s["surface_mean"]).sum() > 10
+    # The inlet band delivers the rate asked: 1e-3 is round-off and the flux log's precision, far
+    # below the 0.45 % the variable-height inlet lost here.
+    assert s["inflow_measured"] == pytest.approx(q, rel=1e-3)

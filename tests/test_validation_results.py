@@ -182,9 +182,11 @@ def test_vof_discharge_converges_with_mesh(name):
 def test_vof_cascade_middle_pool_matches_the_periodic_pool(name):
     """make vof_cascade CASE=NAME: 5 pools in a row fed with the periodic pool's discharge (issue 4
     item 6).  The middle pool's mean surface must lie within the temporal scatter of the two (RMS
-    difference <= RMS of sqrt(std_c^2 + std_p^2)), its crest must pass the water that entered within
-    10 % (developed: the same allowance as the mesh check; the spread of 1 s means is ~5 %), and that
-    inflow must be the periodic pool's discharge within 10 % (the same discharge)."""
+    difference <= RMS of sqrt(std_c^2 + std_p^2), floored at half a cell: a steady flow has almost
+    no scatter, and the alpha = 0.5 line resolves the surface to about that), its crest must pass
+    the water that entered within 10 % (developed: the same allowance as the mesh check; the spread
+    of 1 s means is ~5 %), and that inflow must be the periodic pool's discharge within 10 % (the
+    same discharge)."""
     path = RESULTS / name / "vof_cascade" / "summary.json"
     if not path.exists():
         pytest.fail(f"{path} missing: run `make vof_cascade CASE={name}` first")
@@ -192,8 +194,9 @@ def test_vof_cascade_middle_pool_matches_the_periodic_pool(name):
     c = s["check"]
     print(f"{name} cascade: q per pool {[round(q, 4) for q in s['q_crest_per_pool']]} "
           f"(inflow {s['inflow_measured']:.4g}); "
-          f"middle pool surface RMS {c['surface_rms']:.4f} m vs scatter {c['scatter_rms']:.4f} m")
-    assert c["surface_rms"] <= c["scatter_rms"]
+          f"middle pool surface RMS {c['surface_rms']:.4f} m vs scatter {c['scatter_rms']:.4f} m "
+          f"(tolerance {c['surface_tolerance']:.4f} m)")
+    assert c["surface_rms"] <= c["surface_tolerance"]
     assert s["middle_pool_q_over_inflow"] == pytest.approx(1.0, abs=0.10)
     assert c["inflow_over_periodic_q"] == pytest.approx(1.0, abs=0.10)
 
