@@ -108,13 +108,20 @@ def _ran_scene(case: Case, folder: Path) -> Path:
 def scene_changed(case: Case, folder: Path) -> bool:
     """Whether the scene the finished case in ``folder`` ran differs from the one it resolves to
     now (the scene file with the case's overrides), compared as resolved scenes, so edits of
-    comments or layout do not count.  A failed case, which may have no run folder, is never
-    stale (``retry_failed`` runs it again)."""
+    comments or layout do not count; for interFoam also whether its case was generated in an older
+    format (``openfoam_cases._case.CASE_FORMAT``: the generator changed what it computes).  A failed
+    case, which may have no run folder, is never stale (``retry_failed`` runs it again)."""
     from mps._scene import SceneError, dump_toml, load_scene, scene_file_tree
+    from openfoam_cases._case import CASE_FORMAT
 
     ran = _ran_scene(case, folder)
     if not ran.exists():
         return False
+    if case.solver == "interFoam":
+        info = json.loads((ran.parent / "case.json").read_text()) if (ran.parent / "case.json").exists() else {}
+        kind = "tank" if case.group in ("dam_break", "options") else "periodic"
+        if info.get("case_format", 1) != CASE_FORMAT[kind]:
+            return True
     sets = _mps_sets(case) if case.solver == "mps" else list(case.sets)
     try:
         now = dump_toml(scene_file_tree(load_scene(ROOT / case.scene, sets)))

@@ -16,7 +16,7 @@ from foamlib import FoamFieldFile, FoamFile
 
 from mps._scene import Scene, SceneError, dump_toml, load_scene, scene_file_tree
 
-from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._case import CASE_FORMAT, check_end_time, mesh_and_centres, write_case_atomically, write_fluid
 from ._mesh import CaseError, PoolMesh, initial_alpha, split_gravity
 
 CLOSURES = Path(__file__).parent / "closures"
@@ -71,10 +71,13 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
 
     write_turbulence(case, scene, dx)
 
+    g_water, air_balance = slope_forces(case, g_par)
     opts = FoamFile(case / "system" / "fvOptions")
     coeffs = opts["slopeGravity", "acousticDampingSourceCoeffs"]
     c = float(coeffs["w"]) * float(coeffs["frequency"])
-    FoamFieldFile(case / "0" / "URef").internal_field = [float(g_par[0] / c), float(g_par[1] / c), 0.0]
+    FoamFieldFile(case / "0" / "URef").internal_field = [float(g_water[0] / c), float(g_water[1] / c), 0.0]
+    opts["airBalance", "vectorSemiImplicitSourceCoeffs", "injectionRateSuSp", "U"] = [
+        [float(air_balance[0]), float(air_balance[1]), 0.0], 0.0]
 
     t_end = float(end_time if end_time is not None else scene.run.end_time)
     cd = FoamFile(case / "system" / "controlDict")
@@ -103,6 +106,7 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     info = {
         "scene": scene.name,
         "solver": "interFoam",
+        "case_format": CASE_FORMAT["periodic"],
         "dx": dx,
         "dz": dx,
         "cells": int(len(centres)),
@@ -113,6 +117,8 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
         "separation": list(mesh.separation),
         "g_perp": [float(g_perp[0]), float(g_perp[1])],
         "g_par": [float(g_par[0]), float(g_par[1])],
+        "slope_force_water": [float(g_water[0]), float(g_water[1])],
+        "air_balance": [float(air_balance[0]), float(air_balance[1])],
         "x_mid_pool": x_mid,
         "water_area_initial": float(alpha.sum() * dx * dx),
         "wall_time_s": 0.0,
@@ -120,6 +126,24 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     if info["cells"] != mesh.n_cells:
         raise CaseError(f"{case}: blockMesh made {info['cells']} cells, the block structure has {mesh.n_cells}")
     (case / CASE_INFO).write_text(json.dumps(info, indent=2))
+
+
+def slope_forces(case: Path, g_par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The slope-parallel gravity on the water alone: (g_w, f_a) with the rho-weighted force
+    rho g_w and the per-volume force f_a = -rho_a g_w, g_w = g_par rho_w / (rho_w - rho_a).
+
+    Their sum is (rho - rho_a) g_w = alpha rho_w g_par: the water's weight along the slope, and
+    nothing on the air.  Why: a periodic pressure cannot hold the air's weight along the slope
+    (in the real fishway the still atmosphere holds it, 0.5 Pa per pool), so with rho g_par alone
+    the air drifts down-slope at 1-2.5 m/s, and its k-epsilon turbulence (nu_t 0.013 m^2/s in the
+    air, 0.006 in the water) damped the pool: measured on the plunging pool (dx = 0.01 m) q rose
+    from 0.0101 to 0.0144 m^2/s once the air was held, and the crest's weir coefficient
+    q / (sqrt(g) h^1.5) from 0.38 to 0.54, the cascade's 0.52 and the broad crest's 0.544.
+    """
+    tp = FoamFile(case / "constant" / "transportProperties")
+    rho_w, rho_a = float(tp["water", "rho"]), float(tp["air", "rho"])
+    g_water = np.asarray(g_par, float) * rho_w / (rho_w - rho_a)
+    return g_water, -rho_a * g_water
 
 
 def write_turbulence(case: Path, scene: Scene, dx: float) -> None:

@@ -46,7 +46,7 @@ from mps._output import write_json
 from mps._scene import Scene, dump_toml, scene_file_tree
 
 from ._build import write_turbulence
-from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._case import CASE_FORMAT, check_end_time, mesh_and_centres, write_case_atomically, write_fluid
 from ._mesh import CaseError, PoolMesh, _cells, initial_alpha
 
 OUTFALL = 0.2
@@ -247,7 +247,7 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     alpha[first] = initial_alpha(over_floor[first], level0, dx)
     FoamFieldFile(case / "0" / "alpha.water").internal_field = alpha
     info = {
-        "kind": KIND, "scene": scene.name, "solver": "interFoam", "dx": dx, "dz": dx,
+        "kind": KIND, "case_format": CASE_FORMAT[KIND], "scene": scene.name, "solver": "interFoam", "dx": dx, "dz": dx,
         "cells": int(len(centres)), "cells_expected": mesh.n_cells, "pools": mesh.pools,
         "inflow": float(inflow), "end_time": t_end, "output_interval": float(scene.run.output_interval),
         "developed_from": float(fw.developed_from), "top": mesh.top, "periodic_case": periodic_case,

@@ -17,6 +17,11 @@ from ._foam import foam_run, require_openfoam
 from ._mesh import CaseError
 
 TEMPLATE = Path(__file__).parent / "template"
+CASE_FORMAT = {"periodic": 2, "tank": 1, "cascade": 2}
+"""What interFoam computes in each kind of generated case, as a number written into its case.json
+(``case_format``; none is 1): bumped whenever the generator changes the physics of that kind, so a
+finished run of an older case is known as stale (the accuracy sweep runs it again).  periodic 2 and
+cascade 2: the air held at rest along the slope (``_build.slope_forces``) and the inlet band."""
 
 
 def check_end_time(end_time: float | None) -> None:

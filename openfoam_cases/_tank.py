@@ -30,7 +30,7 @@ from mps._output import atomic_write, write_csv
 from mps._scene import Scene, dump_toml, scene_file_tree
 from mps._validation import RELEASE_SHIFT_T, front_error
 
-from ._case import check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._case import CASE_FORMAT, check_end_time, mesh_and_centres, write_case_atomically, write_fluid
 from ._foam import FoamError, time_dirs
 from ._mesh import CaseError, _cells
 
@@ -124,6 +124,7 @@ def _write(case: Path, scene: Scene, dx: float, nx: int, ny: int, end_time: floa
                "column_height": first_crossing(centres[back, 1][yo], alpha[back][yo], 0.0)}
     info = {
         "kind": KIND,
+        "case_format": CASE_FORMAT[KIND],
         "scene": scene.name,
         "solver": "interFoam",
         "dx": dx,

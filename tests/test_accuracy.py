@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from compare._accuracy import A, front_difference, observed_orders, plan
-from compare._sweep import RESULT, Case, execute
+from compare._sweep import RESULT, Case, execute, scene_changed
 
 from .conftest import ROOT
 from .test_openfoam_cases import needs_foam
@@ -103,6 +103,22 @@ def test_a_case_run_on_another_scene_is_kept_aside_and_run_again(tmp_path):
     stale = list((tmp_path / "stale").iterdir())
     assert len(stale) == 1 and "density = 998.0" in (stale[0] / "run" / "scene.toml").read_text()
     assert "density = 1000.0" in ran.read_text()  # the new run, on today's scene
+
+
+@pytest.mark.parametrize(("recorded", "stale"), [("now", False), (1, True), (None, True)])
+def test_an_interfoam_case_of_an_older_generator_is_stale(tmp_path, recorded, stale):
+    """A finished interFoam fishway case whose case.json names an older case format (or none: 1)
+    counts as stale although its scene is today's: the generator changed what interFoam computes."""
+    from mps._scene import dump_toml, load_scene, scene_file_tree
+    from openfoam_cases._case import CASE_FORMAT
+
+    case = Case("plunging", "interFoam", "scenes/plunging.toml", 0.01, 24.0, label="dx 10 mm")
+    ran = tmp_path / case.id / "case"
+    ran.mkdir(parents=True)
+    ran.joinpath("scene.toml").write_text(dump_toml(scene_file_tree(load_scene(ROOT / case.scene, list(case.sets)))))
+    info = {} if recorded is None else {"case_format": CASE_FORMAT["periodic"] if recorded == "now" else recorded}
+    ran.joinpath("case.json").write_text(json.dumps(info))
+    assert scene_changed(case, tmp_path / case.id) is stale
 
 
 def test_sweep_runs_on_a_dask_scheduler(tmp_path):

@@ -225,7 +225,11 @@ def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
     still.  With fixedFluxPressure walls split gravity left a spurious current of 0.034 m/s rms
     (0.09 m/s at most, a near-wall checkerboard at the upstream weir): that condition balances the
     wall flux with HbyA's wall value and never sees the rho g_par body force.  The walls are now
-    fixedFluxExtrapolatedPressure: 0.003 m/s rms (0.008 max) at 2 s, 0.005 (0.017) at 5 s."""
+    fixedFluxExtrapolatedPressure: 0.003 m/s rms (0.008 max) at 2 s, 0.005 (0.017) at 5 s.
+    The air stays still too: with rho g_par on it (before the airBalance source) it drifted
+    down-slope at 0.89 m/s rms (1.15 max) by 1 s; held, 0.0007 rms (0.009 max)."""
+    from foamlib import FoamFieldFile
+
     from openfoam_cases._results import water_snapshots
     from openfoam_cases._run import run_case
 
@@ -238,6 +242,10 @@ def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
     # m/s: twice the level measured at 2-5 s; the fixedFluxPressure walls (0.034 / 0.09) fail both.
     assert np.sqrt((speed**2).mean()) < 0.01
     assert speed.max() < 0.04
+    last = max((d for d in case.iterdir() if d.name.replace(".", "").isdigit()), key=lambda d: float(d.name))
+    u = np.hypot(*np.asarray(FoamFieldFile(last / "U").internal_field)[:, :2].T)
+    air = np.asarray(FoamFieldFile(last / "alpha.water").internal_field) < 0.01
+    assert u[air].max() < 0.05  # m/s: 5x the measured 0.009; the drifting air (1.15) fails it
 
 
 @needs_foam
