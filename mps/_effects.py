@@ -120,11 +120,14 @@ class KEpsilon:
         self.lap_coeff = 2 * consts.dim / (consts.n0_lap * consts.lambda_lap)
         self.lambda_lap = consts.lambda_lap
         self.re_nd, self.re_lap = consts.re_nd, consts.re_lap
+        self.strain_filter = scene.effects.turbulence.strain_filter * consts.d0  # m; 0: raw velocities
         self.k = self.eps = self.nu_t = None
 
     def describe(self) -> str:
         return (f"turbulence: k-epsilon (Launder & Spalding), C_mu = {self.C_MU:g}, C1 = {self.C1:g}, "
-                f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls")
+                f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls"
+                + (f", strain of the velocity smoothed over {self.strain_filter / self.d0:g} d0"
+                   if self.strain_filter else ""))
 
     def _allocate(self, n: int) -> None:
         self.k = np.full(n, self.K_INITIAL)
@@ -133,6 +136,7 @@ class KEpsilon:
         self._strain2 = np.zeros(n)
         self._wall_dist = np.zeros(n)
         self._next = (np.empty(n), np.empty(n))  # the advanced k and eps, swapped in each step
+        self._smoothed = None
 
     def state(self) -> dict:
         """Arrays a checkpoint must keep (the particles' k and epsilon)."""
@@ -159,7 +163,14 @@ class KEpsilon:
         n = sim.n_fluid
         if self.k is None or len(self.k) != n:
             self._allocate(n)
-        K.strain_and_wall_distance(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd,
+        vel = sim.vel
+        if self.strain_filter:
+            if self._smoothed is None or len(self._smoothed) != len(sim.vel):
+                self._smoothed = np.empty_like(sim.vel)
+            K.shepard_velocity(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, self.strain_filter,
+                               self._smoothed)
+            vel = self._smoothed
+        K.strain_and_wall_distance(sim.pos, vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd,
                                    self.grad_coeff, self._strain2, self._wall_dist)
         k_new, eps_new = self._next
         K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, self.re_lap, self.lap_coeff, self.nu, self.k,

@@ -270,6 +270,37 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
 
 
 @njit(cache=True, parallel=True)
+def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, out):
+    """Shepard-smoothed velocity of each fluid particle, u_i = sum_j W_ij u_j / sum_j W_ij over
+    itself and its fluid and wall neighbours within ``rf`` (walls at their own velocity), with the
+    cone W = 1 - r/rf; wall rows of ``out`` keep their velocity.  Reproduces a linear field where
+    the support is full; filters particle-scale noise by about the inverse root of the count."""
+    for i in prange(n_solve):
+        out[i, 0] = vel[i, 0]
+        out[i, 1] = vel[i, 1]
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        sw = 1.0
+        sx = vel[i, 0]
+        sy = vel[i, 1]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < rf * rf:
+                w = 1.0 - np.sqrt(r2) / rf
+                sw += w
+                sx += w * vel[j, 0]
+                sy += w * vel[j, 1]
+        out[i, 0] = sx / sw
+        out[i, 1] = sy / sw
+
+
+@njit(cache=True, parallel=True)
 def strain_and_wall_distance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, strain2, wall_dist):
     """Per fluid particle: 2 S:S and the distance to the nearest wall particle among the neighbours
     (inf if none), ``_strain2_and_wall_distance2``."""

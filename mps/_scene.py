@@ -107,6 +107,11 @@ class TurbulenceEffect:
     filter_width: float = 1.0
     """The filter width Delta in units of d0 (1: the particle size, Gotoh et al.; the kernel's
     support re is the other common choice)."""
+    strain_filter: float = 0.0
+    """MPS k-epsilon only: radius (in d0) of a Shepard smoothing of the particle velocities before
+    the strain rate that produces k (0: none, the raw particle velocities).  Why an option: the
+    particle-scale velocity noise of MPS is seen as shear and produces k in still water (measured:
+    nu_t 4.9e-4 m^2/s after 6 s in a still pool, README "Fishway")."""
 
 
 @dataclass(frozen=True)
@@ -490,6 +495,12 @@ def check_scene(s: Scene) -> None:
         raise SceneError(f"effects.turbulence.smagorinsky: must be in (0, 1], got {tu.smagorinsky}")
     if tu is not None and not tu.filter_width > 0:
         raise SceneError(f"effects.turbulence.filter_width: must be > 0 (units of d0), got {tu.filter_width}")
+    reach = max(s.numerics.re_number_density, s.numerics.re_laplacian)  # the neighbour list's radius
+    if tu is not None and not (tu.strain_filter == 0.0 or 1.0 < tu.strain_filter <= reach):
+        raise SceneError(f"effects.turbulence.strain_filter: must be 0 (off) or in (1, {reach:g}] (units of d0: "
+                         f"within the largest kernel radius), got {tu.strain_filter}")
+    if tu is not None and tu.strain_filter and tu.model != "k_epsilon":
+        raise SceneError(f"effects.turbulence.strain_filter: belongs to the k_epsilon model, not {tu.model!r}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")

@@ -92,7 +92,12 @@ def test_scene_without_turbulence_computes_no_eddy_viscosity(monkeypatch, small_
 
 
 @pytest.mark.parametrize("override, key", [("effects.turbulence={smagorinsky = 0.0}", "smagorinsky"),
-                                           ("effects.turbulence={filter_width = -1.0}", "filter_width")])
+                                           ("effects.turbulence={filter_width = -1.0}", "filter_width"),
+                                           ('effects.turbulence={model="k_epsilon", strain_filter = 0.5}',
+                                            "strain_filter"),
+                                           ('effects.turbulence={model="k_epsilon", strain_filter = 9.0}',
+                                            "strain_filter"),
+                                           ("effects.turbulence={strain_filter = 3.0}", "strain_filter")])
 def test_bad_turbulence_values_name_the_key(override, key):
     from mps import SceneError
 
@@ -133,10 +138,12 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
     assert np.allclose(eps, e0 * (1 + t / tau) ** (-m - 1), rtol=1e-2)
 
 
-def test_k_epsilon_strain_and_wall_function():
+@pytest.mark.parametrize("strain_filter", [0.0, 3.1])
+def test_k_epsilon_strain_and_wall_function(strain_filter):
     """u = (gamma y, 0): 2 S:S = gamma^2 on fully surrounded particles (exact lattice gradient of a
-    linear field); next to a wall eps is the log-law value C_mu^0.75 k^1.5 / (kappa y)."""
-    sim, eff = _k_epsilon_sim()
+    linear field, and the Shepard smoothing reproduces a linear field on a full support); next to
+    a wall eps is the log-law value C_mu^0.75 k^1.5 / (kappa y)."""
+    sim, eff = _k_epsilon_sim(f"effects.turbulence.strain_filter={strain_filter}")
     gamma = 3.0
     sim.vel[: sim.n_fluid, 0] = gamma * sim.pos[: sim.n_fluid, 1]
     sim.vel[sim.n_fluid:] = 0.0
@@ -151,6 +158,26 @@ def test_k_epsilon_strain_and_wall_function():
     assert np.allclose(eff.eps[near], expected, rtol=1e-12)
     # Production P = nu_t gamma^2 raised k inside over one step (from the seed value 1e-4).
     assert (eff.k[inner] > eff.K_INITIAL).all()
+
+
+def _still_pool_k(*over) -> float:
+    """Mean k (m^2/s^2) after 2 s in the plunging pool filled below its crest (no flow at all)."""
+    s = scene("plunging", "fishway.fill_depth=0.12", "run.end_time=2.0", "run.output_interval=1.0",
+              "run.frames=false", *over)
+    sim = Simulation(s)
+    sim.run()
+    return float(next(e for e in sim.effects if e.name == "turbulence").k.mean())
+
+
+def test_strain_filter_keeps_particle_noise_from_producing_k():
+    """In still water every k the closure makes comes from the particle-scale velocity noise.
+    Measured at 2 s: 1.4e-3 m^2/s^2 from the raw velocities, 1.2e-4 with the strain of the velocity
+    smoothed over 3.1 d0 (0.09 of it); the bound 0.3 leaves 3x room and fails a filter that does
+    nothing.  The raw k must exceed its seed value 1e-4 many times over, or the test says nothing."""
+    raw = _still_pool_k()
+    filtered = _still_pool_k("effects.turbulence.strain_filter=3.1")
+    assert raw > 5 * 1.0e-4
+    assert filtered < 0.3 * raw
 
 
 def test_k_epsilon_eddy_viscosity_limits_the_time_step():
