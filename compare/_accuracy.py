@@ -80,12 +80,12 @@ FISHWAY_MPS_D0 = {
 """MPS levels (m) of each fishway: the drop (0.05 / 0.04 m), the pool, weir and crest lengths must
 be whole numbers of d0 (the scene refuses others), so the two scenes have their own ladders."""
 FISHWAY_VOF_DX = {
-    "plunging": (0.01, 0.005),
+    "plunging": (0.01, 0.005, 0.01 / 3),
     "streaming": (0.02, 0.01, 0.005),
 }
 """interFoam levels (m), likewise whole fractions of every length: the plunging pool (drop 0.05 m,
-weir 0.04 m thick) allows no cell coarser than 0.01 m, and its next finer level, 0.0025 m, costs
-about 8x the 0.005 m run (~2 hours here): not in the default sweep."""
+weir 0.04 m thick) allows no cell coarser than 0.01 m; below 5 mm the next sizes it allows are
+1/300 m (about 3.4x the cost of 5 mm, ~30 minutes here) and 2.5 mm (~8x)."""
 
 
 # ---------------------------------------------------------------------------------------------
