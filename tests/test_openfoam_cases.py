@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from mps._scene import Rectangle
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
-from openfoam_cases._build import RAS_MODELS, load_fishway_scene
+from openfoam_cases._build import RAS_MODELS, load_fishway_scene, slope_forces
 from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case, cascade_check
 from openfoam_cases._mesh import initial_alpha
 from openfoam_cases._tank import covered_fraction, first_crossing
@@ -217,6 +217,23 @@ def test_stopped_run_resumes_from_its_latest_time(serial_run, tmp_path, monkeypa
     # number, so the discharge agrees closely, not bit for bit.
     assert s["q_crest"] == pytest.approx(s1["q_crest"], rel=0.01)
     assert s["wall_time_s"] > 0
+
+
+def test_slope_forces_pull_the_water_and_leave_the_air(tmp_path):
+    """rho g_w (rho-weighted) plus the per-volume -rho_a g_w: alpha rho_w g_par in any mixture of
+    the template's fluids, the water's full weight along the slope and nothing on the air."""
+    import shutil
+
+    from openfoam_cases._case import TEMPLATE
+
+    (tmp_path / "constant").mkdir()
+    shutil.copy(TEMPLATE / "constant" / "transportProperties", tmp_path / "constant")
+    g_par = np.array([0.97, -0.097])
+    g_w, f_a = slope_forces(tmp_path, g_par)
+    rho_w, rho_a = 1000.0, 1.0  # the template's water and air
+    for alpha in (0.0, 0.3, 1.0):
+        rho = alpha * rho_w + (1 - alpha) * rho_a
+        assert np.allclose(rho * g_w + f_a, alpha * rho_w * g_par, rtol=1e-12, atol=1e-12)
 
 
 @needs_foam
