@@ -119,8 +119,7 @@ def scene_changed(case: Case, folder: Path) -> bool:
         return False
     if case.solver == "interFoam":
         info = json.loads((ran.parent / "case.json").read_text()) if (ran.parent / "case.json").exists() else {}
-        kind = "tank" if case.group in ("dam_break", "options") else "periodic"
-        if info.get("case_format", 1) != CASE_FORMAT[kind]:
+        if info.get("case_format", 1) != CASE_FORMAT[info.get("kind", "periodic")]:  # the periodic pool has no kind
             return True
     sets = _mps_sets(case) if case.solver == "mps" else list(case.sets)
     try:

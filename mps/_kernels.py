@@ -275,7 +275,7 @@ def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, ou
     itself and its fluid and wall neighbours within ``rf`` (walls at their own velocity), with the
     cone W = 1 - r/rf; wall rows of ``out`` keep their velocity.  Reproduces a linear field where
     the support is full; filters particle-scale noise by about the inverse root of the count."""
-    for i in prange(n_solve):
+    for i in prange(n_fluid, n_solve):
         out[i, 0] = vel[i, 0]
         out[i, 1] = vel[i, 1]
     for i in prange(n_fluid):
