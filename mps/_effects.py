@@ -56,7 +56,22 @@ class Viscosity:
         )
 
 
-class Turbulence:
+class _EddyStress:
+    """What both MPS closures share: div((nu + nu_t) grad u) in one sweep
+    (``K.eddy_viscous_acceleration``).  Where the scene declares viscosity too, the Simulation
+    folds its molecular nu into that sweep (``fold_viscosity``) instead of running the viscosity
+    kernel as well: the same sum, one neighbour loop fewer per step."""
+
+    molecular_nu = 0.0
+
+    def fold_viscosity(self, nu: float) -> None:
+        self.molecular_nu = float(nu)
+
+    def _folded(self) -> str:
+        return f"; viscosity nu = {self.molecular_nu:g} m^2/s in the same stress sweep" if self.molecular_nu else ""
+
+
+class Turbulence(_EddyStress):
     """Smagorinsky sub-particle-scale stress (Gotoh, Shibahara & Sakai 2001): nu_t = (Cs Delta)^2 |S|
     per fluid particle from the MPS velocity gradient (re of the number density), then
     div(nu_t grad u) with the Laplacian model (re of the Laplacian)."""
@@ -75,7 +90,8 @@ class Turbulence:
         self.nu_t = None
 
     def describe(self) -> str:
-        return f"turbulence: Smagorinsky nu_t = (Cs Delta)^2 |S|, Cs = {self.cs:g}, Delta = {self.width:g} d0"
+        return (f"turbulence: Smagorinsky nu_t = (Cs Delta)^2 |S|, Cs = {self.cs:g}, Delta = {self.width:g} d0"
+                + self._folded())
 
     def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
         if self.nu_t is None or len(self.nu_t) != sim.n_fluid:
@@ -83,10 +99,10 @@ class Turbulence:
         K.eddy_viscosity(sim.pos, sim.vel, *sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, self.re_nd,
                          self.grad_coeff, self.cs_delta2, self.nu_t)
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve,
-                                    self.re_lap, self.coeff, self.nu_t, acc)
+                                    self.re_lap, self.coeff, self.molecular_nu, self.nu_t, acc)
 
 
-class KEpsilon:
+class KEpsilon(_EddyStress):
     """RANS standard k-epsilon closure (Launder & Spalding 1974) carried by the particles, with the
     log-law wall function for epsilon next to walls; nu_t = C_mu k^2 / eps enters the momentum
     equation as div(nu_t grad u) (the Laplacian model, as the Smagorinsky stress).  The same model,
@@ -127,7 +143,7 @@ class KEpsilon:
         return (f"turbulence: k-epsilon (Launder & Spalding), C_mu = {self.C_MU:g}, C1 = {self.C1:g}, "
                 f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls"
                 + (f", strain of the velocity smoothed over {self.strain_filter / self.d0:g} d0"
-                   if self.strain_filter else ""))
+                   if self.strain_filter else "") + self._folded())
 
     def _allocate(self, n: int) -> None:
         self.k = np.full(n, self.K_INITIAL)
@@ -170,20 +186,19 @@ class KEpsilon:
             K.shepard_velocity(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, self.strain_filter,
                                self._smoothed)
             vel = self._smoothed
-        K.strain_and_wall_distance(sim.pos, vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd,
-                                   self.grad_coeff, self._strain2, self._wall_dist)
         k_new, eps_new = self._next
-        K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, self.re_lap, self.lap_coeff, self.nu, self.k,
-                            self.eps, self.nu_t, self._strain2, self._wall_dist, self.WALL_LAYER * self.d0, sim.step_dt,
-                            self.C_MU, self.C1, self.C2, self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN,
-                            self.EPS_MIN, k_new, eps_new)
+        K.k_epsilon_advance(sim.pos, vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd, self.grad_coeff,
+                            self.re_lap, self.lap_coeff, self.nu, self.k, self.eps, self.nu_t,
+                            self.WALL_LAYER * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2, self.SIGMA_K,
+                            self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2, self._wall_dist,
+                            k_new, eps_new)
         self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
         np.multiply(self.k, self.k, out=self.nu_t)
         self.nu_t *= self.C_MU
         self.nu_t /= self.eps
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve,
-                                    self.re_lap, self.lap_coeff, self.nu_t, acc)
+                                    self.re_lap, self.lap_coeff, self.molecular_nu, self.nu_t, acc)
 
 
 TURBULENCE_CLOSURES = {"smagorinsky": Turbulence, "k_epsilon": KEpsilon}

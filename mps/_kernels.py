@@ -62,49 +62,66 @@ def build_cells(entry_pos, xmin, ymin, cell, nx, ny):
 
 
 @njit(cache=True, parallel=True)
-def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order, xmin, ymin, cell, nx, ny, rc):
-    """Neighbours within rc of each row particle i < n_rows: CSR (start, nbr, img)."""
+def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order, xmin, ymin, cell, nx, ny, rc,
+                capacity):
+    """Neighbours within rc of each row particle i < n_rows: CSR (start, nbr, img).
+
+    The cells are rc / 2 wide (a 5 x 5 stencil holds every pair within rc: 6.25 rc^2 of candidates
+    instead of 9 rc^2 with rc-wide cells), and the entries are copied in cell order first, so each
+    cell's candidates are read contiguously.  One pass writes each row into ``capacity`` slots of
+    its own, then the rows are packed.  If a row needs more slots, ``start[-1]`` is -1 and the
+    caller retries with a larger capacity."""
+    m = order.shape[0]
+    sx = np.empty(m)
+    sy = np.empty(m)
+    sidx = np.empty(m, np.int32)
+    simg = np.empty(m, np.int8)
+    for s in prange(m):
+        e = order[s]
+        sx[s] = entry_pos[e, 0]
+        sy[s] = entry_pos[e, 1]
+        sidx[s] = entry_idx[e]
+        simg[s] = entry_img[e]
     inv_cell = 1.0 / cell
     rc2 = rc * rc
+    slot_nbr = np.empty(n_rows * capacity, np.int32)
+    slot_img = np.empty(n_rows * capacity, np.int8)
     counts = np.zeros(n_rows + 1, np.int64)
+    overflow = 0
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
         cx, cy = _cell_of(xi, yi, xmin, ymin, inv_cell, nx, ny)
+        base = i * capacity
         c = 0
-        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
-                g = gy * nx + gx
-                for s in range(cell_start[g], cell_start[g + 1]):
-                    e = order[s]
-                    if entry_idx[e] == i and entry_img[e] == 0:
+        for gy in range(max(cy - 2, 0), min(cy + 3, ny)):
+            row = gy * nx
+            for s in range(cell_start[row + max(cx - 2, 0)], cell_start[row + min(cx + 3, nx)]):
+                dx = sx[s] - xi
+                dy = sy[s] - yi
+                if dx * dx + dy * dy < rc2:
+                    j = sidx[s]
+                    if j == i and simg[s] == 0:
                         continue
-                    dx = entry_pos[e, 0] - xi
-                    dy = entry_pos[e, 1] - yi
-                    if dx * dx + dy * dy < rc2:
-                        c += 1
+                    if c < capacity:
+                        slot_nbr[base + c] = j
+                        slot_img[base + c] = simg[s]
+                    c += 1
+        if c > capacity:
+            overflow += 1
         counts[i + 1] = c
     start = np.cumsum(counts)
+    if overflow > 0:
+        start[-1] = -1
+        return start, slot_nbr[:0], slot_img[:0]
     nbr = np.empty(start[-1], np.int32)
     img = np.empty(start[-1], np.int8)
     for i in prange(n_rows):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        cx, cy = _cell_of(xi, yi, xmin, ymin, inv_cell, nx, ny)
-        k = start[i]
-        for gy in range(max(cy - 1, 0), min(cy + 2, ny)):
-            for gx in range(max(cx - 1, 0), min(cx + 2, nx)):
-                g = gy * nx + gx
-                for s in range(cell_start[g], cell_start[g + 1]):
-                    e = order[s]
-                    if entry_idx[e] == i and entry_img[e] == 0:
-                        continue
-                    dx = entry_pos[e, 0] - xi
-                    dy = entry_pos[e, 1] - yi
-                    if dx * dx + dy * dy < rc2:
-                        nbr[k] = entry_idx[e]
-                        img[k] = entry_img[e]
-                        k += 1
+        base = i * capacity
+        q = start[i]
+        for c in range(start[i + 1] - start[i]):
+            nbr[q + c] = slot_nbr[base + c]
+            img[q + c] = slot_img[base + c]
     return start, nbr, img
 
 
@@ -138,6 +155,33 @@ def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
                 near_img[q] = img[k]
                 q += 1
     return near_start, near_nbr, near_img
+
+
+@njit(cache=True, parallel=True)
+def shift_pair_images(start, nbr, img, n_rows, sigma):
+    """Keep a Verlet list valid across a periodic wrap: particle j moved by sigma_j xi
+    (sigma in {-1, 0, 1}), so a pair's image multiple m (img 0, 1, 2: 0, +1, -1) becomes
+    m + sigma_i - sigma_j and r_j + m xi - r_i is unchanged.  Returns how many pairs would need
+    a multiple outside {-1, 0, 1} (then the list must be rebuilt)."""
+    bad = 0
+    for i in prange(n_rows):
+        si = sigma[i]
+        for k in range(start[i], start[i + 1]):
+            sj = sigma[nbr[k]]
+            if si == sj:
+                continue
+            c = img[k]
+            m = 0 if c == 0 else (1 if c == 1 else -1)
+            m += si - sj
+            if m == 0:
+                img[k] = 0
+            elif m == 1:
+                img[k] = 1
+            elif m == -1:
+                img[k] = 2
+            else:
+                bad += 1
+    return bad
 
 
 @njit(cache=True)
@@ -244,9 +288,11 @@ def eddy_viscosity(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad
 
 
 @njit(cache=True, parallel=True)
-def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, nu_t, acc):
-    """<div (nu_t grad u)>_i ~ (2d/(lambda n0)) sum nu_ij (u_j - u_i) w with nu_ij the mean of the
-    two particles' eddy viscosities (a wall neighbour takes the fluid particle's), added to acc."""
+def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, nu, nu_t, acc):
+    """<div ((nu + nu_t) grad u)>_i ~ (2d/(lambda n0)) sum (nu + nu_ij) (u_j - u_i) w with nu_ij the
+    mean of the two particles' eddy viscosities (a wall neighbour takes the fluid particle's), added
+    to acc.  ``nu`` > 0 folds the molecular term of ``viscous_acceleration`` (seed eq. (6)) into the
+    same sweep; 0 leaves it to that kernel."""
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -262,7 +308,7 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
             if r2 < re * re:
                 w = weight(np.sqrt(r2), re)
                 nu_j = nu_t[j] if j < n_fluid else nu_t[i]
-                nu_ij = 0.5 * (nu_t[i] + nu_j)
+                nu_ij = nu + 0.5 * (nu_t[i] + nu_j)
                 ax += nu_ij * (vel[j, 0] - vel[i, 0]) * w
                 ay += nu_ij * (vel[j, 1] - vel[i, 1]) * w
         acc[i, 0] += coeff * ax
@@ -301,25 +347,20 @@ def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, ou
 
 
 @njit(cache=True, parallel=True)
-def strain_and_wall_distance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, strain2, wall_dist):
-    """Per fluid particle: 2 S:S and the distance to the nearest wall particle among the neighbours
-    (inf if none), ``_strain2_and_wall_distance2``."""
-    for i in prange(n_fluid):
-        s2, d2 = _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff)
-        strain2[i] = s2
-        wall_dist[i] = np.sqrt(d2)
-
-
-@njit(cache=True, parallel=True)
-def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, k, eps, nu_t, strain2, wall_dist,
-                      wall_layer, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min, k_out, eps_out):
+def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd, grad_coeff, re, lap_coeff, nu, k,
+                      eps, nu_t, wall_layer, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min, strain2,
+                      wall_dist, k_out, eps_out):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
 
         Dk/Dt   = P - eps + div((nu + nu_t/sigma_k) grad k),
         Deps/Dt = (eps/k)(C1 P - C2 eps) + div((nu + nu_t/sigma_eps) grad eps),
 
-    P = nu_t 2 S:S, nu_t = C_mu k^2/eps (passed in, of the k and eps passed).  Diffusion by the
+    P = nu_t 2 S:S, nu_t = C_mu k^2/eps (passed in, of the k and eps passed), S the strain rate of
+    ``vel`` from the MPS velocity gradient (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 within ``re_nd``
+    over fluid and wall neighbours (walls at rest; as ``_strain2_and_wall_distance2``), written to
+    ``strain2`` (2 S:S), with the distance to the nearest wall neighbour in ``wall_dist`` (inf if
+    none); one sweep over the neighbours serves both and the diffusion.  Diffusion by the
     Laplacian model with the pair's mean diffusivity over fluid neighbours only (zero flux through
     walls and the free surface); the sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
     ``wall_layer`` of a wall particle eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
@@ -330,23 +371,45 @@ def k_epsilon_advance(pos, images, start, nbr, img, n_fluid, re, lap_coeff, nu, 
         nut_i = nu_t[i]
         dk = 0.0
         de = 0.0
+        gxx = 0.0
+        gxy = 0.0
+        gyx = 0.0
+        gyy = 0.0
+        dmin2 = np.inf
         for m in range(start[i], start[i + 1]):
             j = nbr[m]
-            if j >= n_fluid:
+            if j >= n_solve:
                 continue
             dx = pos[j, 0] + images[img[m], 0] - xi
             dy = pos[j, 1] + images[img[m], 1] - yi
             r2 = dx * dx + dy * dy
-            if r2 < re * re:
+            if j >= n_fluid and r2 < dmin2:
+                dmin2 = r2
+            if r2 < re_nd * re_nd:
+                f = weight(np.sqrt(max(r2, (_R_FLOOR * re_nd) ** 2)), re_nd) / max(r2, (_R_FLOOR * re_nd) ** 2)
+                dux = vel[j, 0] - vel[i, 0]
+                duy = vel[j, 1] - vel[i, 1]
+                gxx += f * dux * dx
+                gxy += f * dux * dy
+                gyx += f * duy * dx
+                gyy += f * duy * dy
+            if j < n_fluid and r2 < re * re:
                 w = weight(np.sqrt(r2), re)
                 nut_ij = 0.5 * (nut_i + nu_t[j])
                 dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                 de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
-        production = nut_i * strain2[i]
+        sxx = grad_coeff * gxx
+        syy = grad_coeff * gyy
+        sxy = 0.5 * grad_coeff * (gxy + gyx)
+        s2 = 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy)
+        y_wall = np.sqrt(dmin2)
+        strain2[i] = s2
+        wall_dist[i] = y_wall
+        production = nut_i * s2
         kn = (k[i] + dt * (production + lap_coeff * dk)) / (1.0 + dt * eps[i] / k[i])
         kn = max(kn, k_min)
-        if wall_dist[i] < wall_layer:
-            en = c_mu ** 0.75 * kn ** 1.5 / (kappa * wall_dist[i])
+        if y_wall < wall_layer:
+            en = c_mu ** 0.75 * kn ** 1.5 / (kappa * y_wall)
         else:
             en = (eps[i] + dt * (c1 * eps[i] / k[i] * production + lap_coeff * de)) / (1.0 + dt * c2 * eps[i] / k[i])
         k_out[i] = kn
@@ -412,34 +475,21 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
     One row per fluid and wall particle, so the size never changes: a particle that is not UNKNOWN
     has the row p_i = 0 (identity, decoupled), which lets a preconditioner outlive one step.
     """
-    counts = np.zeros(n_solve + 1, np.int64)
+    # One pass: row i goes into its own slots (at most its Verlet neighbours + the diagonal, at
+    # start[i] + i), then the rows are packed.
     r2max = re_lap * re_lap
-    for i in prange(n_solve):
-        c = 1
-        if status[i] == UNKNOWN:
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if j >= n_solve or status[j] != UNKNOWN:
-                    continue
-                dx = pos[j, 0] + images[img[k], 0] - xi
-                dy = pos[j, 1] + images[img[k], 1] - yi
-                if dx * dx + dy * dy < r2max:
-                    c += 1
-        counts[i + 1] = c
-    indptr = np.cumsum(counts)
-    indices = np.empty(indptr[-1], np.int32)
-    data = np.empty(indptr[-1], np.float64)
+    slot_idx = np.empty(start[n_solve] + n_solve, np.int32)
+    slot_val = np.empty(start[n_solve] + n_solve, np.float64)
+    counts = np.zeros(n_solve + 1, np.int64)
     b = np.zeros(n_solve, np.float64)
     for i in prange(n_solve):
-        q = indptr[i]
-        indices[q] = i
+        q0 = start[i] + i
+        slot_idx[q0] = i
         if status[i] != UNKNOWN:
-            data[q] = 1.0
+            slot_val[q0] = 1.0
+            counts[i + 1] = 1
             continue
-        diag_at = q
-        q += 1
+        q = q0 + 1
         xi = pos[i, 0]
         yi = pos[i, 1]
         diag = 0.0
@@ -456,11 +506,20 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
             if w > 0.0:
                 diag += w
                 if status[j] == UNKNOWN:
-                    indices[q] = j
-                    data[q] = -w
+                    slot_idx[q] = j
+                    slot_val[q] = -w
                     q += 1
-        data[diag_at] = diag + diag_shift
+        slot_val[q0] = diag + diag_shift
+        counts[i + 1] = q - q0
         b[i] = rhs_coeff * source[i]
+    indptr = np.cumsum(counts)
+    indices = np.empty(indptr[-1], np.int32)
+    data = np.empty(indptr[-1], np.float64)
+    for i in prange(n_solve):
+        q0 = start[i] + i
+        for c in range(indptr[i + 1] - indptr[i]):
+            indices[indptr[i] + c] = slot_idx[q0 + c]
+            data[indptr[i] + c] = slot_val[q0 + c]
     return indptr, indices, data, b
 
 
@@ -612,15 +671,10 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
         mxx = 0.0
         mxy = 0.0
         myy = 0.0
-        if min_form:
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                if j >= n_solve:
-                    continue
-                dx = pos[j, 0] + images[img[k], 0] - xi
-                dy = pos[j, 1] + images[img[k], 1] - yi
-                if dx * dx + dy * dy < re * re and p[j] < p_hat:
-                    p_hat = p[j]
+        # One pass: sum (p_j - p_hat) v_ij = sum p_j v_ij - p_hat sum v_ij, v_ij = r_ij w / r^2,
+        # with p_hat (the minimum) found on the way.
+        sx = 0.0
+        sy = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             if j >= n_solve:
@@ -629,15 +683,21 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
             dy = pos[j, 1] + images[img[k], 1] - yi
             r2 = dx * dx + dy * dy
             if r2 < re * re:
+                if min_form and p[j] < p_hat:
+                    p_hat = p[j]
                 r2 = max(r2, (_R_FLOOR * re) ** 2)
                 w = weight(np.sqrt(r2), re)
-                f = (p[j] - p_hat) * w / r2
-                gx += f * dx
-                gy += f * dy
+                f = w / r2
+                gx += p[j] * f * dx
+                gy += p[j] * f * dy
+                sx += f * dx
+                sy += f * dy
                 if corrected:
                     mxx += w * dx * dx / r2
                     mxy += w * dx * dy / r2
                     myy += w * dy * dy / r2
+        gx -= p_hat * sx
+        gy -= p_hat * sy
         cxx, cxy, cyy = dim, 0.0, dim
         if corrected:
             cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0)
@@ -772,48 +832,93 @@ def lattice_constants(re):
     return sw, swr2 / sw, count
 
 
-@njit(cache=True)
-def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, restitution, dt):
-    """Collision step: a fluid pair (or fluid-wall pair) closer than ``distance`` that approaches
-    loses its approach speed along the pair line, with restitution e (equal masses: each particle
-    takes half the impulse; a wall is immovable).  Positions move with the velocity change.
-    Sequential over pairs, each pair once (j > i for fluid pairs), so momentum is conserved exactly
-    in fluid-fluid collisions.  Returns the number of collisions."""
-    d2 = distance * distance
-    count = 0
-    for i in range(n_fluid):
+_COLLISION_SLOTS = 8
+
+
+@njit(cache=True, parallel=True)
+def _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, scan2, slots):
+    """The list entries k of the pairs (each once, as ``collide`` visits them) closer than
+    sqrt(scan2), up to ``_COLLISION_SLOTS`` per row; returns each row's count (a parallel scan)."""
+    counts = np.zeros(n_fluid, np.int64)
+    for i in prange(n_fluid):
+        c = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             if j >= n_solve or (j < n_fluid and j <= i and img[k] == 0):
                 continue
             dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
             dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
-            r2 = dx * dx + dy * dy
-            if r2 >= d2 or r2 == 0.0:
-                continue
-            r = np.sqrt(r2)
-            nx = dx / r
-            ny = dy / r
-            vn = (vel[i, 0] - vel[j, 0]) * nx + (vel[i, 1] - vel[j, 1]) * ny
-            if vn <= 0.0:
-                continue
-            count += 1
-            if j < n_fluid:
-                jmp = 0.5 * (1.0 + restitution) * vn
-                vel[i, 0] -= jmp * nx
-                vel[i, 1] -= jmp * ny
-                vel[j, 0] += jmp * nx
-                vel[j, 1] += jmp * ny
-                pos[i, 0] -= dt * jmp * nx
-                pos[i, 1] -= dt * jmp * ny
-                pos[j, 0] += dt * jmp * nx
-                pos[j, 1] += dt * jmp * ny
-            else:
-                jmp = (1.0 + restitution) * vn
-                vel[i, 0] -= jmp * nx
-                vel[i, 1] -= jmp * ny
-                pos[i, 0] -= dt * jmp * nx
-                pos[i, 1] -= dt * jmp * ny
+            if dx * dx + dy * dy < scan2:
+                if c < _COLLISION_SLOTS:
+                    slots[i * _COLLISION_SLOTS + c] = k
+                c += 1
+        counts[i] = c
+    return counts
+
+
+@njit(cache=True)
+def _collide_pair(pos, vel, images, i, j, im, n_fluid, d2, restitution, dt):
+    """One pair of ``collide``; True if it collided."""
+    dx = pos[j, 0] + images[im, 0] - pos[i, 0]
+    dy = pos[j, 1] + images[im, 1] - pos[i, 1]
+    r2 = dx * dx + dy * dy
+    if r2 >= d2 or r2 == 0.0:
+        return False
+    r = np.sqrt(r2)
+    nx = dx / r
+    ny = dy / r
+    vn = (vel[i, 0] - vel[j, 0]) * nx + (vel[i, 1] - vel[j, 1]) * ny
+    if vn <= 0.0:
+        return False
+    if j < n_fluid:
+        jmp = 0.5 * (1.0 + restitution) * vn
+        vel[i, 0] -= jmp * nx
+        vel[i, 1] -= jmp * ny
+        vel[j, 0] += jmp * nx
+        vel[j, 1] += jmp * ny
+        pos[i, 0] -= dt * jmp * nx
+        pos[i, 1] -= dt * jmp * ny
+        pos[j, 0] += dt * jmp * nx
+        pos[j, 1] += dt * jmp * ny
+    else:
+        jmp = (1.0 + restitution) * vn
+        vel[i, 0] -= jmp * nx
+        vel[i, 1] -= jmp * ny
+        pos[i, 0] -= dt * jmp * nx
+        pos[i, 1] -= dt * jmp * ny
+    return True
+
+
+@njit(cache=True)
+def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, restitution, dt):
+    """Collision step: a fluid pair (or fluid-wall pair) closer than ``distance`` that approaches
+    loses its approach speed along the pair line, with restitution e (equal masses: each particle
+    takes half the impulse; a wall is immovable).  Positions move with the velocity change.
+    Sequential over pairs, each pair once (j > i for fluid pairs), so momentum is conserved exactly
+    in fluid-fluid collisions.  Returns the number of collisions.
+
+    A parallel scan first picks the pairs closer than 1.5 ``distance`` (a collision moves a
+    particle by dt |du| <= 0.2 d0 at the Courant dt, far less in practice, so no pair outside
+    can close in within the pass); the sequential pass then visits only those, in the same
+    order as a pass over every pair.  A row with more candidates than slots falls back to it."""
+    d2 = distance * distance
+    slots = np.empty(n_fluid * _COLLISION_SLOTS, np.int64)
+    counts = _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, 2.25 * d2, slots)
+    count = 0
+    if n_fluid > 0 and counts.max() > _COLLISION_SLOTS:
+        for i in range(n_fluid):
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                if j >= n_solve or (j < n_fluid and j <= i and img[k] == 0):
+                    continue
+                if _collide_pair(pos, vel, images, i, j, img[k], n_fluid, d2, restitution, dt):
+                    count += 1
+        return count
+    for i in range(n_fluid):
+        for c in range(counts[i]):
+            k = slots[i * _COLLISION_SLOTS + c]
+            if _collide_pair(pos, vel, images, i, nbr[k], img[k], n_fluid, d2, restitution, dt):
+                count += 1
     return count
 
 
@@ -936,19 +1041,57 @@ def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_id
     tol2 = rtol * rtol * nb2
     it = 0
     while rr > tol2 and it < max_iterations:
-        csr_matvec(indptr, indices, data, p, ap)
-        pap = dot(p, ap)
+        pap = _matvec_dot(indptr, indices, data, p, ap)
         if pap <= 0.0:
             break
         alpha = rz / pap
         rr = _cg_step(x, r, p, ap, alpha)
-        _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr,
-                                l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
-        rz_new = dot(r, z)
+        if omega == 0.0:
+            # The additive cycle fused: coarse residual, coarse solve, then z and r.z in one sweep.
+            rz_new = _additive_precondition_dot(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr,
+                                                u_idx, u_val, perm_r, perm_c, z)
+        else:
+            _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr,
+                                    l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
+            rz_new = dot(r, z)
         cg_direction(p, z, rz_new / rz)
         rz = rz_new
         it += 1
     return it
+
+
+@njit(cache=True, parallel=True)
+def _matvec_dot(indptr, indices, data, p, ap):
+    """ap = A p; returns p.ap (one sweep instead of two)."""
+    s = 0.0
+    for row in prange(p.shape[0]):
+        t = 0.0
+        for q in range(indptr[row], indptr[row + 1]):
+            t += data[q] * p[indices[q]]
+        ap[row] = t
+        s += p[row] * t
+    return s
+
+
+@njit(cache=True, parallel=True)
+def _additive_precondition_dot(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
+                               perm_r, perm_c, z):
+    """z = (D^-1 + P A_c^-1 P^T) r (the additive cycle of ``_two_level_precondition``); returns r.z."""
+    n = r.shape[0]
+    if rc.shape[0] > 0:
+        rc[:] = 0.0
+        for i in range(n):  # scatter onto the aggregates: sequential (a race otherwise)
+            if agg[i] >= 0:
+                rc[agg[i]] += r[i]
+        lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+    s = 0.0
+    for i in prange(n):
+        zi = inv_diag[i] * r[i]
+        if agg[i] >= 0 and rc.shape[0] > 0:
+            zi += zc[agg[i]]
+        z[i] = zi
+        s += r[i] * zi
+    return s
 
 
 @njit(cache=True, parallel=True)
@@ -963,12 +1106,12 @@ def _cg_step(x, r, p, ap, alpha):
     return rr
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def csr_diagonal(indptr, indices, data):
     """The diagonal of a CSR matrix (0 where a row stores none)."""
     n = indptr.shape[0] - 1
     d = np.zeros(n)
-    for row in range(n):
+    for row in prange(n):
         for q in range(indptr[row], indptr[row + 1]):
             if indices[q] == row:
                 d[row] += data[q]

@@ -40,6 +40,8 @@ class NeighbourList:
         self.near = None
         self.ref_pos = None
         self.builds = 0
+        self.capacity = 64
+        """Slots per row in K.verlet_list's single pass (grown on overflow, fitted after each build)."""
 
     def set_periodic_span(self, x0: float, length: float) -> None:
         self.periodic_x = (float(x0), float(length))
@@ -57,23 +59,59 @@ class NeighbourList:
         return np.ascontiguousarray(entry_pos), idx, img
 
     def build(self, pos: np.ndarray) -> None:
-        entry_pos, idx, img = self._entries(pos)
+        entry_pos, entry_idx, entry_img = self._entries(pos)
         lo = entry_pos.min(axis=0)
         hi = entry_pos.max(axis=0)
-        cell = self.rc
+        cell = 0.5 * self.rc  # K.verlet_list searches a 5 x 5 stencil of half-width cells
         nx = max(int((hi[0] - lo[0]) / cell) + 1, 1)
         ny = max(int((hi[1] - lo[1]) / cell) + 1, 1)
         # Far-flung particles are clamped into edge cells (still correct); cap the grid's size.
         nx, ny = min(nx, 4096), min(ny, 4096)
         cell_start, order = K.build_cells(entry_pos, lo[0], lo[1], cell, nx, ny)
-        self.start, self.nbr, self.img = K.verlet_list(
-            pos, self.n_rows, entry_pos, idx, img, cell_start, order, lo[0], lo[1], cell, nx, ny, self.rc
-        )
+        while True:
+            start, nbr, img = K.verlet_list(pos, self.n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
+                                            lo[0], lo[1], cell, nx, ny, self.rc, self.capacity)
+            if start[-1] >= 0:
+                break
+            self.capacity *= 2  # a row had more neighbours than slots: retry with twice as many
+        if self.n_rows:
+            # Slots for the next build: the most crowded row now, with room to spare.
+            self.capacity = max(16, int(1.25 * np.diff(start).max()) + 8)
+        self.start, self.nbr, self.img = start, nbr, img
         if self.near_cutoff is not None:
             self.near = K.near_sublist(pos, self.images, self.start, self.nbr, self.img, self.n_rows,
                                        self.near_cutoff + self.skin)
         self.ref_pos = pos[: self.n_moving].copy()
         self.builds += 1
+
+    def shift_images(self, sigma: np.ndarray) -> bool:
+        """Particles with sigma != 0 (int8, one per particle, every particle) were wrapped by
+        sigma xi (a periodic crossing): re-point their pairs at the right image instead of
+        rebuilding (the pairs' geometry is unchanged).  False if some pair cannot be re-pointed
+        (the caller must rebuild)."""
+        if self.start is None or self.translation is None:
+            return False
+        s = np.ascontiguousarray(sigma, np.int8)
+        ok = K.shift_pair_images(self.start, self.nbr, self.img, self.n_rows, s) == 0
+        if ok and self.near is not None:
+            ok = K.shift_pair_images(self.near[0], self.near[1], self.near[2], self.n_rows, s) == 0
+        if ok:
+            moved = s[: self.n_moving] != 0
+            self.ref_pos[moved] += s[: self.n_moving][moved, None] * np.asarray(self.translation, float)
+        return ok
+
+    def state(self) -> dict:
+        """The list itself, for a checkpoint (``restore`` puts it back exactly)."""
+        out = {"ref_pos": self.ref_pos, "start": self.start, "nbr": self.nbr, "img": self.img}
+        if self.near is not None:
+            out.update(near_start=self.near[0], near_nbr=self.near[1], near_img=self.near[2])
+        return out
+
+    def restore(self, state: dict) -> None:
+        self.ref_pos = np.array(state["ref_pos"], float)
+        self.start, self.nbr, self.img = (np.array(state[k]) for k in ("start", "nbr", "img"))
+        if "near_start" in state:
+            self.near = tuple(np.array(state[k]) for k in ("near_start", "near_nbr", "near_img"))
 
     def update(self, pos: np.ndarray, force: bool = False) -> bool:
         """Rebuild if forced, never built, or a moving particle moved more than skin/2."""

@@ -80,6 +80,11 @@ class Simulation:
         self.collisions = 0
         self.effects = build_effects(scene, self.consts)
         self.accelerations = [e for e in self.effects if e.stage == "predict"]
+        viscosity = next((e for e in self.accelerations if e.name == "viscosity"), None)
+        closure = next((e for e in self.accelerations if hasattr(e, "fold_viscosity")), None)
+        if viscosity is not None and closure is not None:
+            closure.fold_viscosity(viscosity.nu)  # one stress sweep for nu + nu_t
+            self.accelerations.remove(viscosity)
         self.boundaries = [e for e in self.effects if e.stage == "boundary"]
         self._dt_limited = [e for e in self.effects if hasattr(e, "dt_limit")]
         self._stateful = [e for e in self.effects if hasattr(e, "state")]
@@ -284,8 +289,13 @@ class Simulation:
 
     def _wrap(self) -> None:
         for b in self.boundaries:
+            before = self.passes.copy()
             if b.wrap(self.pos, self.n_fluid, self.passes):
-                self._force_rebuild = True
+                # A particle that left downstream (passes + 1) moved by -xi: re-point its pairs.
+                sigma = np.zeros(self.n_total, np.int8)
+                sigma[: self.n_fluid] = before - self.passes
+                if not self.neighbours.shift_images(sigma):
+                    self._force_rebuild = True
 
     def step(self, dt: float) -> None:
         self.predict(dt)
@@ -400,7 +410,8 @@ class Simulation:
         if self.out is None:
             return
         arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status,
-                  "passes": self.passes, "neighbour_ref_pos": self.neighbours.ref_pos}
+                  "passes": self.passes}
+        arrays.update({f"neighbours.{k}": v for k, v in self.neighbours.state().items()})
         for eff in self._stateful:
             arrays.update({f"effect.{eff.name}.{k}": v for k, v in eff.state().items()})
         meta = {
@@ -442,13 +453,17 @@ class Simulation:
         sim.timers, sim.ppe = meta["timers"], meta["ppe"]
         sim.wall_time, sim.first_step_wall = meta["wall_time"], meta["first_step_wall"]
         sim._dt_last = meta["dt_last"]
-        # The neighbour list is rebuilt from the positions it was last built at, so the resumed run
-        # sums over the same pairs in the same order as the uninterrupted one: bit for bit.
-        ref = sim.pos.copy()
-        ref[: sim.n_fluid] = arrays["neighbour_ref_pos"]
-        sim.neighbours.build(ref)
+        # The neighbour list comes back as it was, so the resumed run sums over the same pairs in
+        # the same order as the uninterrupted one: bit for bit.
+        if "neighbours.start" in arrays:
+            sim.neighbours.restore({k[len("neighbours."):]: v for k, v in arrays.items()
+                                    if k.startswith("neighbours.")})
+        else:  # a checkpoint from before the list was saved: rebuild it where it was built
+            ref = sim.pos.copy()
+            ref[: sim.n_fluid] = arrays["neighbour_ref_pos"]
+            sim.neighbours.build(ref)
         sim.neighbours.builds = meta["builds"]
-        sim._force_rebuild = meta["force_rebuild"]  # a periodic wrap since the last build
+        sim._force_rebuild = meta["force_rebuild"]  # a periodic wrap the list could not follow
         return sim
 
     # ---------------------------------------------------------------------------------------

@@ -40,6 +40,34 @@ def test_declared_viscosity_is_called(small_dam_break):
     assert any("viscosity" in line for line in sim.plan())
 
 
+@pytest.mark.parametrize("closure", sorted(TURBULENCE_CLOSURES))
+def test_viscosity_folds_into_the_closures_stress_sweep(closure):
+    """With a closure declared, the molecular viscosity is summed in the closure's stress sweep:
+    no viscosity call of its own, the plan says so, and the acceleration is the one the two
+    kernels give separately (the same sum in another order: round-off only)."""
+    s = scene("still_tank", "geometry.d0=0.02", "run.frames=false", f'effects.turbulence={{model="{closure}"}}',
+              "fluid.kinematic_viscosity=1e-3")
+    sim = Simulation(s)
+    turb = next(e for e in sim.effects if e.name == "turbulence")
+    assert all(e.name != "viscosity" for e in sim.accelerations) and turb.molecular_nu == 1e-3
+    assert any("viscosity nu = 0.001 m^2/s in the same stress sweep" in line for line in sim.plan())
+    rng = np.random.default_rng(0)
+    sim.vel[: sim.n_fluid] = rng.normal(0.0, 0.1, size=(sim.n_fluid, 2))
+    sim.step_dt = 1e-3
+    folded = np.zeros((sim.n_fluid, 2))
+    turb.accelerate(sim, folded)
+    nu_t = turb.nu_t.copy()
+    apart = np.zeros((sim.n_fluid, 2))
+    visc = next(e for e in sim.effects if e.name == "viscosity")
+    visc.accelerate(sim, apart)
+    K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve, turb.re_lap,
+                                2 * 2 / (sim.consts.n0_lap * sim.consts.lambda_lap), 0.0, nu_t, apart)
+    assert np.allclose(folded, apart, rtol=1e-12, atol=1e-12 * np.abs(apart).max())
+    for _ in range(3):
+        sim.step(sim.nominal_dt())
+    assert "effect.viscosity" not in sim.timers and sim.timers["effect.turbulence"][1] == 3
+
+
 def test_no_effects_no_motion():
     s = scene("still_tank", "geometry.d0=0.02", "run.frames=false")
     s = dataclasses.replace(s, effects=Effects())
@@ -117,17 +145,19 @@ def _k_epsilon_sim(*over):
 def test_k_epsilon_decays_as_homogeneous_turbulence():
     """No strain, uniform k and eps: dk/dt = -eps, deps/dt = -C2 eps^2/k, whose solution is
     k = k0 (1 + t/tau)^-n with n = 1/(C2 - 1), tau = n k0/eps0 (the classical decay law the C2
-    constant is fitted to).  Advanced by the kernel alone, no wall (wall distance inf)."""
+    constant is fitted to).  Advanced by the kernel alone, with no wall function."""
     sim, eff = _k_epsilon_sim()
     n = sim.n_fluid
     k0, e0, dt, steps = 1.0e-2, 1.0e-2, 1.0e-3, 1000
     k, eps = np.full(n, k0), np.full(n, e0)
-    zero, far = np.zeros(n), np.full(n, np.inf)
+    strain2, wall_dist = np.empty(n), np.empty(n)
     for _ in range(steps):
         kn, en = np.empty(n), np.empty(n)
-        K.k_epsilon_advance(sim.pos, *sim.neighbours.arrays, n, eff.re_lap, eff.lap_coeff, eff.nu, k, eps,
-                            eff.C_MU * k**2 / eps, zero, far, eff.WALL_LAYER * eff.d0, dt, eff.C_MU, eff.C1, eff.C2,
-                            eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, kn, en)
+        # Water at rest (no strain) and a wall layer of 0: the wall function never applies.
+        K.k_epsilon_advance(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, eff.re_nd, eff.grad_coeff,
+                            eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, dt, eff.C_MU,
+                            eff.C1, eff.C2, eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, strain2,
+                            wall_dist, kn, en)
         k, eps = kn, en
     m = 1.0 / (eff.C2 - 1.0)
     tau = m * k0 / e0

@@ -191,6 +191,25 @@ def test_thousands_of_crossings_conserve_particles(drop, gravity_x, end_time, at
     assert abs(ratio - 1.0) < 0.03
 
 
+def test_resume_across_periodic_crossings_is_bit_for_bit(tmp_path):
+    """Wraps re-point the neighbour list's images instead of rebuilding it, so the list is part
+    of the checkpoint: a run resumed between crossings must repeat the uninterrupted one exactly."""
+    from dataclasses import replace
+
+    s = _channel(0.0, 4.0, end_time=0.4)
+    s = replace(s, run=replace(s.run, checkpoint_wall_seconds=1e-9))
+    full = Simulation(s)
+    full.run()
+    part = Simulation(s, out=tmp_path)
+    part.run(until=0.2)
+    assert int(np.abs(part.passes).sum()) > 0 and part.neighbours.builds < part.steps
+    resumed = Simulation.resume(tmp_path)
+    resumed.run()
+    assert int(np.abs(resumed.passes).sum()) > int(np.abs(part.passes).sum())  # crossings after the resume
+    assert resumed.steps == full.steps
+    assert np.array_equal(resumed.pos, full.pos) and np.array_equal(resumed.vel, full.vel)
+
+
 @pytest.fixture(scope="module")
 def still_pool():
     """The plunging pool filled to 0.125 m, below its crest (0.15 m at d0 = 0.025 m), for 1.5 s."""

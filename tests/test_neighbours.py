@@ -81,3 +81,49 @@ def test_periodic_twin_has_same_neighbours_and_number_density():
     middle = n[(i.ravel() == 15) & (j.ravel() == row)][0]
     # The strip is sheared by the slope, so n differs slightly from n0; all three must agree.
     assert np.isclose(at_cut, middle, rtol=1e-12) and np.isclose(at_end, middle, rtol=1e-12)
+
+
+def test_crowded_rows_grow_the_slots():
+    # 300 particles in a 2 cm square with rc = 2 cm: every row has ~300 neighbours, far over the
+    # 64 slots a new list starts with; the single pass must retry and still list every pair.
+    pos = np.random.default_rng(3).uniform(0.0, 0.02, size=(300, 2))
+    nl = NeighbourList(cutoff=0.02, skin=0.0, n_rows=300, n_moving=300)
+    nl.build(pos)
+    assert nl.capacity > 64
+    assert listed_pairs(nl) == brute_pairs(pos, 300, nl.rc, nl.images)
+
+
+def _pair_vectors(pos, start, nbr, img, images):
+    rows = np.repeat(np.arange(len(start) - 1), np.diff(start))
+    return pos[nbr] + images[img] - pos[rows]
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(min_value=0, max_value=10_000))
+def test_wrapped_particles_keep_their_pairs_without_a_rebuild(seed):
+    # A periodic wrap moves a particle by +-xi without changing any pair's geometry.  Particles
+    # move less than half the skin, some across either end of the span, and are wrapped back in;
+    # re-pointing their pairs' images (shift_images) must keep every pair vector (full and near
+    # lists) and leave a valid Verlet list: every pair now within the cut-off is in it.
+    rng = np.random.default_rng(seed)
+    L, drop, n, skin = 0.3, 0.03, 300, 0.005
+    xi = np.array([L, -drop])
+    pos = np.column_stack([rng.uniform(0.0, L, n), rng.uniform(0.0, 0.1, n)])
+    pos[:5, 0], pos[5:10, 0] = L - 0.0005, 0.0005  # some particles right at either end
+    nl = NeighbourList(cutoff=0.03, skin=skin, n_rows=n, n_moving=n, translation=tuple(xi), near_cutoff=0.02)
+    nl.set_periodic_span(0.0, L)
+    nl.build(pos)
+    before = _pair_vectors(pos, nl.start, nl.nbr, nl.img, nl.images)
+    near_before = _pair_vectors(pos, *nl.near, nl.images)
+    step = rng.uniform(-1.0, 1.0, size=(n, 2)) * 0.2 * skin
+    step[:, 0] += np.where(pos[:, 0] > L - 0.001, 1.2e-3, 0.0) - np.where(pos[:, 0] < 0.001, 1.2e-3, 0.0)
+    assert (np.hypot(*step.T) < 0.5 * skin).all()
+    new = pos + step
+    sigma = np.where(new[:, 0] >= L, -1, np.where(new[:, 0] < 0.0, 1, 0)).astype(np.int8)
+    assert (sigma == -1).any() and (sigma == 1).any()
+    new += sigma[:, None] * xi
+    assert nl.shift_images(sigma)
+    assert not nl.update(new)  # no particle moved more than skin / 2 from its (wrapped) reference
+    assert np.allclose(_pair_vectors(nl.ref_pos, nl.start, nl.nbr, nl.img, nl.images), before, rtol=0, atol=1e-15)
+    assert np.allclose(_pair_vectors(nl.ref_pos, *nl.near, nl.images), near_before, rtol=0, atol=1e-15)
+    assert brute_pairs(new, n, 0.03, nl.images) <= listed_pairs(nl)
