@@ -99,7 +99,7 @@ class Turbulence(_EddyStress):
         K.eddy_viscosity(sim.pos, sim.vel, *sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, self.re_nd,
                          self.grad_coeff, self.cs_delta2, self.nu_t)
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve,
-                                    self.re_lap, self.coeff, self.molecular_nu, self.nu_t, acc)
+                                    self.re_lap, self.coeff, self.molecular_nu, self.nu_t, self.nu_t, acc)
 
 
 class KEpsilon(_EddyStress):
@@ -122,8 +122,11 @@ class KEpsilon(_EddyStress):
     """m^2/s^2, m^2/s^3: the seed values of the interFoam case (eps = C_mu^0.75 k^1.5 / 0.01 m)."""
     K_MIN, EPS_MIN = 1.0e-10, 1.0e-12
     """Floors (OpenFOAM bounds k and epsilon likewise); nu_t stays finite."""
-    WALL_LAYER = 1.5
-    """Fluid particles within this many d0 of a wall particle take the wall function's epsilon."""
+    E_LOG, Y_PLUS_LAM = 9.8, 11.53
+    """The log law's E and the laminar/log switch y+ of OpenFOAM's wall functions (v1912)."""
+    WALL_LAYER = 1.0
+    """Fluid particles within this many d0 of the wall surface (the first row, at d0/2) take the
+    wall function's epsilon."""
     DIFFUSION_SAFETY = 0.25
     """dt <= 0.25 lambda / (d nu_max): half the explicit stability limit lambda / (2 d nu) of the
     Laplacian model (its largest eigenvalue is at most twice the diagonal 2 d nu / lambda)."""
@@ -138,10 +141,13 @@ class KEpsilon(_EddyStress):
         self.re_nd, self.re_lap = consts.re_nd, consts.re_lap
         self.strain_filter = scene.effects.turbulence.strain_filter * consts.d0  # m; 0: raw velocities
         self.k = self.eps = self.nu_t = None
+        self.wall_stress = scene.effects.turbulence.wall_stress or "wall_function"
+        self._nu_t_wall = None
 
     def describe(self) -> str:
         return (f"turbulence: k-epsilon (Launder & Spalding), C_mu = {self.C_MU:g}, C1 = {self.C1:g}, "
-                f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls"
+                f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls, wall pairs' nu_t: "
+                + ("the wall function's" if self.wall_stress == "wall_function" else "the particle's own")
                 + (f", strain of the velocity smoothed over {self.strain_filter / self.d0:g} d0"
                    if self.strain_filter else "") + self._folded())
 
@@ -189,16 +195,23 @@ class KEpsilon(_EddyStress):
         k_new, eps_new = self._next
         K.k_epsilon_advance(sim.pos, vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd, self.grad_coeff,
                             self.re_lap, self.lap_coeff, self.nu, self.k, self.eps, self.nu_t,
-                            self.WALL_LAYER * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2, self.SIGMA_K,
-                            self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2, self._wall_dist,
-                            k_new, eps_new)
+                            self.WALL_LAYER * self.d0, 0.5 * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2,
+                            self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2,
+                            self._wall_dist, k_new, eps_new)
         self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
         np.multiply(self.k, self.k, out=self.nu_t)
         self.nu_t *= self.C_MU
         self.nu_t /= self.eps
+        nu_t_wall = self.nu_t
+        if self.wall_stress == "wall_function":
+            if self._nu_t_wall is None or len(self._nu_t_wall) != n:
+                self._nu_t_wall = np.empty(n)
+            K.wall_function_eddy_viscosity(self.k, self._wall_dist, self.nu, self.C_MU, self.KAPPA, self.E_LOG,
+                                           self.Y_PLUS_LAM, self._nu_t_wall)
+            nu_t_wall = self._nu_t_wall
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve,
-                                    self.re_lap, self.lap_coeff, self.molecular_nu, self.nu_t, acc)
+                                    self.re_lap, self.lap_coeff, self.molecular_nu, self.nu_t, nu_t_wall, acc)
 
 
 TURBULENCE_CLOSURES = {"smagorinsky": Turbulence, "k_epsilon": KEpsilon}

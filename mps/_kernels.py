@@ -288,11 +288,12 @@ def eddy_viscosity(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad
 
 
 @njit(cache=True, parallel=True)
-def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, nu, nu_t, acc):
+def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, nu, nu_t, nu_t_wall,
+                              acc):
     """<div ((nu + nu_t) grad u)>_i ~ (2d/(lambda n0)) sum (nu + nu_ij) (u_j - u_i) w with nu_ij the
-    mean of the two particles' eddy viscosities (a wall neighbour takes the fluid particle's), added
-    to acc.  ``nu`` > 0 folds the molecular term of ``viscous_acceleration`` (seed eq. (6)) into the
-    same sweep; 0 leaves it to that kernel."""
+    mean of the two particles' eddy viscosities; a wall neighbour (at rest) takes ``nu_t_wall[i]``
+    (the particle's own nu_t, or a wall function's).  Added to acc.  ``nu`` > 0 folds the molecular
+    term of ``viscous_acceleration`` (seed eq. (6)) into the same sweep; 0 leaves it to that kernel."""
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -307,8 +308,7 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
             r2 = dx * dx + dy * dy
             if r2 < re * re:
                 w = weight(np.sqrt(r2), re)
-                nu_j = nu_t[j] if j < n_fluid else nu_t[i]
-                nu_ij = nu + 0.5 * (nu_t[i] + nu_j)
+                nu_ij = nu + (0.5 * (nu_t[i] + nu_t[j]) if j < n_fluid else nu_t_wall[i])
                 ax += nu_ij * (vel[j, 0] - vel[i, 0]) * w
                 ay += nu_ij * (vel[j, 1] - vel[i, 1]) * w
         acc[i, 0] += coeff * ax
@@ -348,8 +348,8 @@ def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, ou
 
 @njit(cache=True, parallel=True)
 def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd, grad_coeff, re, lap_coeff, nu, k,
-                      eps, nu_t, wall_layer, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min, strain2,
-                      wall_dist, k_out, eps_out):
+                      eps, nu_t, wall_layer, wall_offset, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min,
+                      strain2, wall_dist, k_out, eps_out):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
 
@@ -359,12 +359,13 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
     P = nu_t 2 S:S, nu_t = C_mu k^2/eps (passed in, of the k and eps passed), S the strain rate of
     ``vel`` from the MPS velocity gradient (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 within ``re_nd``
     over fluid and wall neighbours (walls at rest; as ``_strain2_and_wall_distance2``), written to
-    ``strain2`` (2 S:S), with the distance to the nearest wall neighbour in ``wall_dist`` (inf if
-    none); one sweep over the neighbours serves both and the diffusion.  Diffusion by the
+    ``strain2`` (2 S:S), with the distance y to the wall surface in ``wall_dist`` (that to the
+    nearest wall neighbour less ``wall_offset``, half a spacing; inf if none); one sweep over the
+    neighbours serves both and the diffusion.  Diffusion by the
     Laplacian model with the pair's mean diffusivity over fluid neighbours only (zero flux through
     walls and the free surface); the sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
-    ``wall_layer`` of a wall particle eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
-    standard wall function (OpenFOAM's epsilonWallFunction), y the distance to that particle."""
+    ``wall_layer`` of the wall surface eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
+    standard wall function (OpenFOAM's epsilonWallFunction)."""
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -402,7 +403,9 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
         syy = grad_coeff * gyy
         sxy = 0.5 * grad_coeff * (gxy + gyx)
         s2 = 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy)
-        y_wall = np.sqrt(dmin2)
+        # y: the distance to the wall surface, which lies half a spacing short of the nearest wall
+        # particle (the first row's y is d0/2, as a wall-adjacent cell centre's in OpenFOAM).
+        y_wall = max(np.sqrt(dmin2) - wall_offset, 0.2 * wall_offset)
         strain2[i] = s2
         wall_dist[i] = y_wall
         production = nut_i * s2
@@ -414,6 +417,19 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
             en = (eps[i] + dt * (c1 * eps[i] / k[i] * production + lap_coeff * de)) / (1.0 + dt * c2 * eps[i] / k[i])
         k_out[i] = kn
         eps_out[i] = max(en, eps_min)
+
+
+@njit(cache=True, parallel=True)
+def wall_function_eddy_viscosity(k, wall_dist, nu, c_mu, kappa, e_log, y_plus_lam, out):
+    """The standard wall function's eddy viscosity (OpenFOAM's nutkWallFunction) of each fluid
+    particle, for its wall pairs: y+ = C_mu^0.25 k^0.5 y / nu, nu_t,w = nu (kappa y+ / ln(E y+) - 1)
+    above y+_lam, 0 below; y = ``wall_dist``, the distance to the wall surface."""
+    for i in prange(out.shape[0]):
+        yp = c_mu ** 0.25 * np.sqrt(k[i]) * wall_dist[i] / nu
+        if yp > y_plus_lam and np.isfinite(yp):
+            out[i] = nu * (kappa * yp / np.log(e_log * yp) - 1.0)
+        else:
+            out[i] = 0.0  # viscous sublayer, or no wall within reach (then unused)
 
 
 # PPE row status.

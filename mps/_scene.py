@@ -91,6 +91,10 @@ class ViscosityEffect:
 TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon")
 
 
+WALL_STRESSES = ("particle", "wall_function")
+"""How the MPS k-epsilon closure gives a fluid particle's wall pairs an eddy viscosity."""
+
+
 @dataclass(frozen=True)
 class TurbulenceEffect:
     """Turbulence: by default the sub-particle-scale Smagorinsky eddy viscosity (the seed's named
@@ -107,6 +111,13 @@ class TurbulenceEffect:
     filter_width: float = 1.0
     """The filter width Delta in units of d0 (1: the particle size, Gotoh et al.; the kernel's
     support re is the other common choice)."""
+    wall_stress: str | None = None
+    """MPS k-epsilon only (unset: 'wall_function'): the eddy viscosity of a fluid particle's pairs
+    with wall particles (at rest).  'wall_function': the standard wall function's nu (kappa y+ / ln(E y+) - 1), y the
+    distance to the wall surface (OpenFOAM's nutkWallFunction, the interFoam reference's wall
+    condition: the log-law wall stress); 'particle': the particle's own nu_t (this project's
+    closure before 2026-12-14; in the log layer ln(E y+) ~ 5-8 times the wall function's, so
+    that much more wall drag)."""
     strain_filter: float = 0.0
     """MPS k-epsilon only: radius (in d0) of a Shepard smoothing of the particle velocities before
     the strain rate that produces k (0: none, the raw particle velocities).  Why an option: the
@@ -501,6 +512,11 @@ def check_scene(s: Scene) -> None:
                          f"within the largest kernel radius), got {tu.strain_filter}")
     if tu is not None and tu.strain_filter and tu.model != "k_epsilon":
         raise SceneError(f"effects.turbulence.strain_filter: belongs to the k_epsilon model, not {tu.model!r}")
+    if tu is not None and tu.wall_stress is not None and tu.wall_stress not in WALL_STRESSES:
+        raise SceneError(f"effects.turbulence.wall_stress: must be one of {', '.join(WALL_STRESSES)}, "
+                         f"got {tu.wall_stress!r}")
+    if tu is not None and tu.wall_stress is not None and tu.model != "k_epsilon":
+        raise SceneError(f"effects.turbulence.wall_stress: belongs to the k_epsilon model, not {tu.model!r}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")

@@ -57,11 +57,13 @@ def test_viscosity_folds_into_the_closures_stress_sweep(closure):
     folded = np.zeros((sim.n_fluid, 2))
     turb.accelerate(sim, folded)
     nu_t = turb.nu_t.copy()
+    wall = getattr(turb, "_nu_t_wall", None)  # k-epsilon's wall function for the wall pairs
+    nu_t_wall = nu_t if wall is None else wall.copy()
     apart = np.zeros((sim.n_fluid, 2))
     visc = next(e for e in sim.effects if e.name == "viscosity")
     visc.accelerate(sim, apart)
     K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve, turb.re_lap,
-                                2 * 2 / (sim.consts.n0_lap * sim.consts.lambda_lap), 0.0, nu_t, apart)
+                                2 * 2 / (sim.consts.n0_lap * sim.consts.lambda_lap), 0.0, nu_t, nu_t_wall, apart)
     assert np.allclose(folded, apart, rtol=1e-12, atol=1e-12 * np.abs(apart).max())
     for _ in range(3):
         sim.step(sim.nominal_dt())
@@ -125,7 +127,10 @@ def test_scene_without_turbulence_computes_no_eddy_viscosity(monkeypatch, small_
                                             "strain_filter"),
                                            ('effects.turbulence={model="k_epsilon", strain_filter = 9.0}',
                                             "strain_filter"),
-                                           ("effects.turbulence={strain_filter = 3.0}", "strain_filter")])
+                                           ("effects.turbulence={strain_filter = 3.0}", "strain_filter"),
+                                           ('effects.turbulence={model="k_epsilon", wall_stress = "slip"}',
+                                            "wall_stress"),
+                                           ('effects.turbulence={wall_stress = "particle"}', "wall_stress")])
 def test_bad_turbulence_values_name_the_key(override, key):
     from mps import SceneError
 
@@ -155,7 +160,8 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
         kn, en = np.empty(n), np.empty(n)
         # Water at rest (no strain) and a wall layer of 0: the wall function never applies.
         K.k_epsilon_advance(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, eff.re_nd, eff.grad_coeff,
-                            eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, dt, eff.C_MU,
+                            eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, 0.5 * eff.d0, dt,
+                            eff.C_MU,
                             eff.C1, eff.C2, eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, strain2,
                             wall_dist, kn, en)
         k, eps = kn, en
@@ -248,3 +254,43 @@ def test_k_epsilon_fields_are_in_the_frames(tmp_path):
     nf = sim.n_fluid
     for name in ("turbulent_kinetic_energy", "dissipation_rate", "eddy_viscosity"):
         assert name in data and (data[name][:nf] > 0).all() and (data[name][nf:] == 0).all()
+
+
+def test_wall_function_eddy_viscosity_is_openfoams_nutkwallfunction():
+    """nu_t,w = nu (kappa y+ / ln(E y+) - 1), y+ = C_mu^0.25 k^0.5 y / nu, above y+_lam = 11.53 and 0
+    below (OpenFOAM v1912 nutkWallFunction); worked by hand for k = 1e-3 m^2/s^2, y = 5 mm:
+    y+ = 0.5477 * 0.03162 * 0.005 / 1e-6 = 86.6, nu_t,w = 1e-6 (0.41 * 86.6 / ln(848.6) - 1) = 4.27e-6."""
+    sim, eff = _k_epsilon_sim()
+    k = np.array([1.0e-3, 1.0e-3, 1.0e-6])
+    y = np.array([0.005, 1.0e-5, 0.005])  # the second and third sit in the viscous sublayer (y+ < 11.53)
+    out = np.empty(3)
+    K.wall_function_eddy_viscosity(k, y, eff.nu, eff.C_MU, eff.KAPPA, eff.E_LOG, eff.Y_PLUS_LAM, out)
+    yp = 0.09**0.25 * np.sqrt(1e-3) * 0.005 / 1e-6
+    assert out[0] == pytest.approx(1e-6 * (0.41 * yp / np.log(9.8 * yp) - 1.0), rel=1e-12)
+    assert out[0] == pytest.approx(4.27e-6, rel=2e-3)  # the hand value, to its 3 digits
+    assert out[1] == 0.0 and out[2] == 0.0
+
+
+@pytest.mark.parametrize("wall_stress, expect_wall_function", [(None, True), ("wall_function", True),
+                                                               ("particle", False)])
+def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_function):
+    """Sheared water next to the floor: with the wall function the wall pairs' eddy viscosity is
+    nu_t,w of the particle's k and y (first row y = d0/2), far below its own nu_t; with 'particle'
+    it is nu_t itself (the closure before the wall function)."""
+    over = () if wall_stress is None else (f'effects.turbulence.wall_stress="{wall_stress}"',)
+    sim, eff = _k_epsilon_sim(*over)
+    sim.vel[: sim.n_fluid, 0] = 3.0 * sim.pos[: sim.n_fluid, 1]
+    sim.vel[sim.n_fluid:] = 0.0
+    sim.step_dt = 1.0e-3
+    acc = np.zeros((sim.n_fluid, 2))
+    eff.accelerate(sim, acc)
+    first_row = np.isclose(eff._wall_dist, 0.5 * sim.d0)
+    assert first_row.any()
+    if expect_wall_function:
+        near = np.isfinite(eff._wall_dist)  # the others have no wall pair: 0
+        yp = eff.C_MU**0.25 * np.sqrt(eff.k[near]) * eff._wall_dist[near] / eff.nu
+        expected = np.where(yp > eff.Y_PLUS_LAM, eff.nu * (eff.KAPPA * yp / np.log(eff.E_LOG * yp) - 1.0), 0.0)
+        assert np.allclose(eff._nu_t_wall[near], expected, rtol=1e-12, atol=0.0)
+        assert (eff._nu_t_wall[~near] == 0.0).all() and (eff._nu_t_wall[first_row] < eff.nu_t[first_row]).all()
+    else:
+        assert eff._nu_t_wall is None
