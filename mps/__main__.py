@@ -1,4 +1,5 @@
-"""Command line: ``python -m mps run SCENE [--set k=v ...] --out DIR``, ``--resume DIR``, ``plan SCENE``,
+"""Command line: ``python -m mps run SCENE [--set k=v ...] [--initial-vof CASE --initial-time T] --out DIR``,
+``--resume DIR``, ``plan SCENE``,
 ``analyse DIR`` (fishway measurements and pictures) and ``stability SCENE`` (growth rates of the step
 about water at rest)."""
 
@@ -47,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--out", help="run directory (created)")
     run.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument("--initial-vof", metavar="CASE", help="start from an interFoam case's water (alpha >= 0.5) "
+                     "and velocity instead of the scene's water at rest (mps._initial)")
+    run.add_argument("--initial-time", type=float, default=0.0, metavar="T",
+                     help="with --initial-vof: the case's first written time >= T s (default 0)")
     plan = sub.add_parser("plan", help="print the assembled step of a scene without running it")
     plan.add_argument("scene")
     plan.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
@@ -95,7 +100,16 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"error: {args.out} already holds a run; continue it with --resume {args.out} "
                       "or choose another --out", file=sys.stderr)
                 return 2
-            sim = Simulation(scene, out=args.out, progress=not args.no_progress)
+            initial = None
+            if args.initial_vof:
+                from ._geometry import build_particles
+                from ._initial import sample_water, vof_water
+
+                t0, points, velocity, dx = vof_water(args.initial_vof, args.initial_time)
+                pos, vel = sample_water(scene, build_particles(scene), points, velocity, dx)
+                initial = (pos, vel, f"{len(pos)} particles from interFoam {args.initial_vof} at t = {t0:g} s "
+                                     f"({len(points)} water cells, dx = {dx:g} m)")
+            sim = Simulation(scene, out=args.out, progress=not args.no_progress, initial=initial)
             out = args.out
         summary = sim.run()
     except SceneError as e:

@@ -47,6 +47,14 @@ class Particles:
     def n(self) -> int:
         return self.pos.shape[0]
 
+    def with_fluid(self, fluid_pos: np.ndarray) -> "Particles":
+        """The same walls and dummies around other fluid particles."""
+        fluid_pos = np.asarray(fluid_pos, float).reshape(-1, 2)
+        if len(fluid_pos) == 0:
+            raise SceneError("initial state: zero fluid particles")
+        return Particles(np.ascontiguousarray(np.vstack([fluid_pos, self.pos[self.n_fluid:]])), len(fluid_pos),
+                         self.n_wall, self.n_dummy, self.solids, self.interior)
+
     @property
     def n_solve(self) -> int:
         return self.n_fluid + self.n_wall

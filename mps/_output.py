@@ -112,6 +112,22 @@ class RunDirectory:
         np.savez(buf, meta=np.array(json.dumps(meta, default=_jsonable)), **arrays)
         atomic_write(self.path / self.CHECKPOINT, buf.getvalue())
 
+    INITIAL = "initial_state.npz"
+    """Where a run that did not start from the scene's water at rest keeps its initial particles."""
+
+    def write_initial(self, pos: np.ndarray, vel: np.ndarray, origin: str) -> None:
+        buf = io.BytesIO()
+        np.savez(buf, pos=pos, vel=vel, origin=np.array(origin))
+        atomic_write(self.path / self.INITIAL, buf.getvalue())
+
+    def read_initial(self):
+        """(pos, vel, origin) of the run's initial fluid particles, or None (the scene's water)."""
+        path = self.path / self.INITIAL
+        if not path.exists():
+            return None
+        with np.load(path) as z:
+            return z["pos"], z["vel"], str(z["origin"])
+
     def read_checkpoint(self) -> tuple[dict, dict]:
         path = self.path / self.CHECKPOINT
         if not path.exists():

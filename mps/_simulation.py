@@ -61,15 +61,23 @@ class Constants:
 class Simulation:
     """A scene's particles advanced step by step; ``run`` loops to the scene's end time."""
 
-    def __init__(self, scene: Scene, out: str | Path | None = None, progress: bool = False, log=None):
+    def __init__(self, scene: Scene, out: str | Path | None = None, progress: bool = False, log=None,
+                 initial: tuple[np.ndarray, np.ndarray, str] | None = None):
+        """``initial``: (positions, velocities, where from) of the fluid particles to start from
+        instead of the scene's water at rest (``mps._initial``); walls and dummies stay the scene's."""
         self.scene = scene
         self.consts = Constants.of(scene)
         self.d0 = self.consts.d0
         self.particles = build_particles(scene)
+        if initial is not None:
+            self.particles = self.particles.with_fluid(initial[0])
+        self.initial_origin = None if initial is None else initial[2]
         P = self.particles
         self.n_fluid, self.n_solve, self.n_total = P.n_fluid, P.n_solve, P.n
         self.pos = P.pos.copy()
         self.vel = np.zeros_like(self.pos)
+        if initial is not None:
+            self.vel[: self.n_fluid] = initial[1]
         self.p = np.zeros(self.n_total)
         self.n = np.zeros(self.n_total)
         self.status = np.zeros(self.n_solve, np.int8)
@@ -117,6 +125,9 @@ class Simulation:
         self.rows: list[dict] = []
         self.frames: list = []
         self.out = RunDirectory(out) if out is not None else None
+        if self.out is not None and initial is not None:
+            self.out.path.mkdir(parents=True, exist_ok=True)
+            self.out.write_initial(self.pos[: self.n_fluid], self.vel[: self.n_fluid], initial[2])
         self.progress = progress
         self.log = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
         self.output_index = 0
@@ -136,6 +147,7 @@ class Simulation:
         lines = [
             f"particles: {self.n_fluid} fluid, {self.particles.n_wall} wall, {self.particles.n_dummy} dummy "
             f"(d0 = {c.d0:g} m)",
+            "initial state: " + (self.initial_origin or "the scene's water at rest"),
             f"constants: n0 = {c.n0_nd:.4f} (re = {num.re_number_density:g} d0), n0_lap = {c.n0_lap:.4f}, "
             f"lambda = {c.lambda_lap / c.d0**2:.4f} d0^2 (re = {num.re_laplacian:g} d0)",
             "predict: " + (", ".join(e.describe() for e in self.accelerations) or "no acceleration effects"),
@@ -371,6 +383,7 @@ class Simulation:
             "status": status,
             "plan": self.plan(),
             "effects": self.scene.effects.declared(),
+            "initial_state": self.initial_origin or "scene",
             "particles": {
                 "fluid": self.n_fluid,
                 "wall": self.particles.n_wall,
@@ -439,7 +452,7 @@ class Simulation:
         if not scene_path.exists():
             raise FileNotFoundError(f"{scene_path}: not a run directory (no scene.toml)")
         scene = load_scene(scene_path)
-        sim = cls(scene, out=out, progress=progress, log=log)
+        sim = cls(scene, out=out, progress=progress, log=log, initial=rd.read_initial())
         arrays, meta = rd.read_checkpoint()
         if meta["n_total"] != sim.n_total:
             raise SimulationError(f"{rd.path / rd.CHECKPOINT}: particle count does not match scene.toml")
