@@ -913,10 +913,12 @@ def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, resti
     Sequential over pairs, each pair once (j > i for fluid pairs), so momentum is conserved exactly
     in fluid-fluid collisions.  Returns the number of collisions.
 
-    A parallel scan first picks the pairs closer than 1.5 ``distance`` (a collision moves a
-    particle by dt |du| <= 0.2 d0 at the Courant dt, far less in practice, so no pair outside
-    can close in within the pass); the sequential pass then visits only those, in the same
-    order as a pass over every pair.  A row with more candidates than slots falls back to it."""
+    A parallel scan first picks the pairs closer than 1.5 ``distance``; the sequential pass then
+    visits only those, in the same order as a pass over every pair.  A pair outside could only
+    join by earlier collisions of the same pass moving its particles 0.5 ``distance`` towards
+    each other (each moves by dt |du|, a few percent of d0 at the Courant dt in these flows);
+    it would then collide at the next step.  A row with more candidates than slots falls back
+    to the pass over every pair."""
     d2 = distance * distance
     slots = np.empty(n_fluid * _COLLISION_SLOTS, np.int64)
     counts = _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, 2.25 * d2, slots)
