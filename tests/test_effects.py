@@ -294,3 +294,33 @@ def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_func
         assert (eff._nu_t_wall[~near] == 0.0).all() and (eff._nu_t_wall[first_row] < eff.nu_t[first_row]).all()
     else:
         assert eff._nu_t_wall is None
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known defect, measured 2026-12-14 (README 'The method'): the MPS k-epsilon channel settles at a "
+    "depth-mean 0.45 m/s against the smooth-wall log law's 1.20 m/s (old wall pairs: 0.18 m/s); the "
+    "wall pairs' wall-function stress carries ~15 % of the drag, the rest is the particle wall's own"))
+def test_k_epsilon_open_channel_follows_the_log_law():
+    """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2: at
+    equilibrium the wall stress is rho g_x H, u* = 0.05 m/s, and the smooth-wall log law
+    (kappa 0.41, E 9.8, the wall function's) gives the depth mean u*/kappa (ln(E u* H / nu) - 1)
+    = 1.20 m/s.  15 % allows for the wall function's y and the coarse depth (10 particles); 30 s
+    is past MPS's spin-up (the mean changes by < 3 % from 30 to 60 s, measured)."""
+    from mps._scene import scene_from_tree
+
+    H, L, gx = 0.1, 0.3, 0.025
+    s = scene_from_tree({
+        "scene": {"name": "channel"},
+        "geometry": {"d0": 0.01, "tank": {"length": L, "height": 0.4, "side_walls": False},
+                     "fluid": [{"x": [0.0, L], "y": [0.0, H]}]},
+        "effects": {"gravity": {"acceleration": [gx, -9.81]}, "viscosity": {},
+                    "turbulence": {"model": "k_epsilon"}, "periodic": {"x0": 0.0, "length": L}},
+        "numerics": {"re_number_density": 3.1, "re_laplacian": 3.1, "source": "mixed", "source_relaxation": 0.05,
+                     "divergence_relaxation": 0.5, "collision": {}},
+        "run": {"end_time": 30.0, "output_interval": 5.0, "frames": False},
+    })
+    sim = Simulation(s)
+    sim.run()
+    u_star = np.sqrt(gx * H)
+    u_log = u_star / 0.41 * (np.log(9.8 * u_star * H / 1e-6) - 1.0)
+    assert sim.vel[: sim.n_fluid, 0].mean() == pytest.approx(u_log, rel=0.15)
