@@ -299,7 +299,7 @@ def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_func
 @pytest.mark.xfail(strict=True, reason=(
     "known defect, measured 2026-12-14 (README 'The method'): the MPS k-epsilon channel settles at a "
     "depth-mean 0.45 m/s against the smooth-wall log law's 1.20 m/s (old wall pairs: 0.18 m/s); the "
-    "wall pairs' wall-function stress carries ~15 % of the drag, the rest is the particle wall's own"))
+    "wall-function stress carries 14 % of the drag; 85 % is a bulk drag of the pressure correction"))
 def test_k_epsilon_open_channel_follows_the_log_law():
     """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2: at
     equilibrium the wall stress is rho g_x H, u* = 0.05 m/s, and the smooth-wall log law
