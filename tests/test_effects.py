@@ -304,8 +304,9 @@ def test_k_epsilon_open_channel_follows_the_log_law():
     """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2: at
     equilibrium the wall stress is rho g_x H, u* = 0.05 m/s, and the smooth-wall log law
     (kappa 0.41, E 9.8, the wall function's) gives the depth mean u*/kappa (ln(E u* H / nu) - 1)
-    = 1.20 m/s.  15 % allows for the wall function's y and the coarse depth (10 particles); 30 s
-    is past MPS's spin-up (the mean changes by < 3 % from 30 to 60 s, measured)."""
+    = 1.20 m/s.  15 % allows for the wall function's y and the coarse depth (10 particles).  70 s
+    is past the spin-up of both variants measured: the default settles by 40 s (0.44-0.45 m/s
+    from 40 to 60 s), with the gradient correction it reaches 1.05-1.09 m/s at 60-70 s."""
     from mps._scene import scene_from_tree
 
     H, L, gx = 0.1, 0.3, 0.025
@@ -317,7 +318,7 @@ def test_k_epsilon_open_channel_follows_the_log_law():
                     "turbulence": {"model": "k_epsilon"}, "periodic": {"x0": 0.0, "length": L}},
         "numerics": {"re_number_density": 3.1, "re_laplacian": 3.1, "source": "mixed", "source_relaxation": 0.05,
                      "divergence_relaxation": 0.5, "collision": {}},
-        "run": {"end_time": 30.0, "output_interval": 5.0, "frames": False},
+        "run": {"end_time": 70.0, "output_interval": 10.0, "frames": False},
     })
     sim = Simulation(s)
     sim.run()
