@@ -248,20 +248,22 @@ class Periodic:
         span = f"[{self.x0:g}, {self.x0 + self.length:g}] m"
         return f"periodic in x over {span}, xi = ({self.length:g}, {-self.drop:g}) m"
 
-    def wrap(self, pos: np.ndarray, n_fluid: int, passes: np.ndarray) -> int:
+    def wrap(self, pos: np.ndarray, n_fluid: int, passes: np.ndarray) -> np.ndarray | None:
         """Move fluid particles that left the span to their image inside it, keeping its velocity;
         ``passes`` counts each particle's net downstream crossings (x + passes L is its unwrapped
-        abscissa, which the discharge is measured from).  Returns how many moved."""
+        abscissa, which the discharge is measured from).  Returns, per fluid particle, the multiple
+        of the translation it moved by (-1 left downstream, +1 upstream, 0 stayed; int8), or None
+        if none moved."""
         x = pos[:n_fluid, 0]
         out_hi = x >= self.x0 + self.length
         out_lo = x < self.x0
         if not (out_hi.any() or out_lo.any()):
-            return 0
+            return None
         pos[:n_fluid][out_hi] -= self.translation
         pos[:n_fluid][out_lo] += self.translation
         passes[out_hi] += 1
         passes[out_lo] -= 1
-        return int(out_hi.sum() + out_lo.sum())
+        return out_lo.astype(np.int8) - out_hi.astype(np.int8)
 
 
 EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "turbulence": make_turbulence, "periodic": Periodic}

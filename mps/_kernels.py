@@ -243,17 +243,25 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
 
 
 @njit(cache=True)
-def _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff):
+def _strain2_of_gradient(gxx, gxy, gyx, gyy, grad_coeff):
+    """2 S:S of the velocity gradient grad_coeff * (gxx, gxy; gyx, gyy), S its symmetric part."""
+    sxx = grad_coeff * gxx
+    syy = grad_coeff * gyy
+    sxy = 0.5 * grad_coeff * (gxy + gyx)
+    return 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy)
+
+
+@njit(cache=True)
+def _strain2(i, pos, vel, images, start, nbr, img, n_solve, re, grad_coeff):
     """Particle i's 2 S:S, S the strain rate from the MPS velocity gradient
     (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours within ``re`` (walls at
-    rest), and its squared distance to the nearest wall particle among the neighbours (inf if none)."""
+    rest)."""
     xi = pos[i, 0]
     yi = pos[i, 1]
     gxx = 0.0
     gxy = 0.0
     gyx = 0.0
     gyy = 0.0
-    dmin2 = np.inf
     for k in range(start[i], start[i + 1]):
         j = nbr[k]
         if j >= n_solve:
@@ -261,8 +269,6 @@ def _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n
         dx = pos[j, 0] + images[img[k], 0] - xi
         dy = pos[j, 1] + images[img[k], 1] - yi
         r2 = dx * dx + dy * dy
-        if j >= n_fluid and r2 < dmin2:
-            dmin2 = r2
         if r2 < re * re:
             r2 = max(r2, (_R_FLOOR * re) ** 2)
             f = weight(np.sqrt(r2), re) / r2
@@ -272,19 +278,15 @@ def _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n
             gxy += f * dux * dy
             gyx += f * duy * dx
             gyy += f * duy * dy
-    sxx = grad_coeff * gxx
-    syy = grad_coeff * gyy
-    sxy = 0.5 * grad_coeff * (gxy + gyx)
-    return 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy), dmin2
+    return _strain2_of_gradient(gxx, gxy, gyx, gyy, grad_coeff)
 
 
 @njit(cache=True, parallel=True)
 def eddy_viscosity(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, cs_delta2, out):
     """Smagorinsky sub-particle-scale viscosity nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai
-    2001), |S| = sqrt(2 S_ab S_ab) (``_strain2_and_wall_distance2``)."""
+    2001), |S| = sqrt(2 S_ab S_ab) (``_strain2``)."""
     for i in prange(n_fluid):
-        s2, _ = _strain2_and_wall_distance2(i, pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff)
-        out[i] = cs_delta2 * np.sqrt(s2)
+        out[i] = cs_delta2 * np.sqrt(_strain2(i, pos, vel, images, start, nbr, img, n_solve, re, grad_coeff))
 
 
 @njit(cache=True, parallel=True)
@@ -358,7 +360,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
 
     P = nu_t 2 S:S, nu_t = C_mu k^2/eps (passed in, of the k and eps passed), S the strain rate of
     ``vel`` from the MPS velocity gradient (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 within ``re_nd``
-    over fluid and wall neighbours (walls at rest; as ``_strain2_and_wall_distance2``), written to
+    over fluid and wall neighbours (walls at rest; as ``_strain2``), written to
     ``strain2`` (2 S:S), with the distance y to the wall surface in ``wall_dist`` (that to the
     nearest wall neighbour less ``wall_offset``, half a spacing; inf if none); one sweep over the
     neighbours serves both and the diffusion.  Diffusion by the
@@ -399,10 +401,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
                 nut_ij = 0.5 * (nut_i + nu_t[j])
                 dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                 de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
-        sxx = grad_coeff * gxx
-        syy = grad_coeff * gyy
-        sxy = 0.5 * grad_coeff * (gxy + gyx)
-        s2 = 2.0 * (sxx * sxx + syy * syy + 2.0 * sxy * sxy)
+        s2 = _strain2_of_gradient(gxx, gxy, gyx, gyy, grad_coeff)
         # y: the distance to the wall surface, which lies half a spacing short of the nearest wall
         # particle (the first row's y is d0/2, as a wall-adjacent cell centre's in OpenFOAM).
         y_wall = max(np.sqrt(dmin2) - wall_offset, 0.2 * wall_offset)

@@ -125,7 +125,7 @@ class Simulation:
         self.rows: list[dict] = []
         self.frames: list = []
         self.out = RunDirectory(out) if out is not None else None
-        if self.out is not None and initial is not None:
+        if self.out is not None and initial is not None and not (self.out.path / self.out.INITIAL).exists():
             self.out.path.mkdir(parents=True, exist_ok=True)
             self.out.write_initial(self.pos[: self.n_fluid], self.vel[: self.n_fluid], initial[2])
         self.progress = progress
@@ -301,11 +301,10 @@ class Simulation:
 
     def _wrap(self) -> None:
         for b in self.boundaries:
-            before = self.passes.copy()
-            if b.wrap(self.pos, self.n_fluid, self.passes):
-                # A particle that left downstream (passes + 1) moved by -xi: re-point its pairs.
+            moved = b.wrap(self.pos, self.n_fluid, self.passes)
+            if moved is not None:  # re-point the wrapped particles' pairs instead of rebuilding
                 sigma = np.zeros(self.n_total, np.int8)
-                sigma[: self.n_fluid] = before - self.passes
+                sigma[: self.n_fluid] = moved
                 if not self.neighbours.shift_images(sigma):
                     self._force_rebuild = True
 
