@@ -64,7 +64,7 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
         path = f"scenes/{name}.toml"
         if quick:  # 2 s from rest, 'developed' from 1 s: the pipeline, not the physics
             sets = ("fishway.developed_from=1.0", "run.output_interval=0.1")
-            mps_d0, vof_dx, t_end = (0.05 / 3, 0.0125), (0.01,), 2.0
+            mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name][:2], FISHWAY_VOF_DX[name][:1], 2.0
         else:
             sets = ()
             mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name], FISHWAY_VOF_DX[name], 24.0
@@ -74,18 +74,19 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
 
 
 FISHWAY_MPS_D0 = {
-    "plunging": (0.05 / 3, 0.0125, 0.01, 0.05 / 7, 0.005),
+    "plunging": (0.015, 0.01, 0.0075, 0.006, 0.005),
     "streaming": (0.02, 0.04 / 3, 0.01, 0.008),
 }
-"""MPS levels (m) of each fishway: the drop (0.05 / 0.04 m), the pool, weir and crest lengths must
-be whole numbers of d0 (the scene refuses others), so the two scenes have their own ladders."""
+"""MPS levels (m) of each fishway: the drop (0.06 / 0.04 m) must be a whole number of d0 (the scene
+refuses others) and the pool, weir and crest lengths should be (they snap to the lattice), so the
+two scenes have their own ladders."""
 FISHWAY_VOF_DX = {
     "plunging": (0.01, 0.005, 0.01 / 3),
     "streaming": (0.02, 0.01, 0.005),
 }
-"""interFoam levels (m), likewise whole fractions of every length: the plunging pool (drop 0.05 m,
-weir 0.04 m thick) allows no cell coarser than 0.01 m; below 5 mm the next sizes it allows are
-1/300 m (about 3.4x the cost of 5 mm, ~30 minutes here) and 2.5 mm (~8x)."""
+"""interFoam levels (m), likewise whole fractions of every length (the mesh refuses others): below
+5 mm the next size the plunging pool (weir 0.03 m, drop 0.06 m) allows is 1/300 m (about 3.4x the
+cost of 5 mm, ~30 minutes here)."""
 
 
 # ---------------------------------------------------------------------------------------------

@@ -140,7 +140,7 @@ def compared(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("compare")
     sets = ["fishway.developed_from=1.0", "fishway.picture_times=[1.2, 1.5]"]
-    s = scene("plunging", "geometry.d0=0.025", "run.end_time=1.5", *sets)
+    s = scene("plunging", "geometry.d0=0.02", "run.end_time=1.5", *sets)
     Simulation(s, out=root / "mps", log=lambda m: None).run()
     analyse_run(root / "mps", log=lambda m: None)
     case = build_case(SCENES / "plunging.toml", 0.01, root / "vof", sets, end_time=1.5)

@@ -198,7 +198,7 @@ def test_k_epsilon_strain_and_wall_function(strain_filter):
 
 def _still_pool_k(*over) -> float:
     """Mean k (m^2/s^2) after 2 s in the plunging pool filled below its crest (no flow at all)."""
-    s = scene("plunging", "fishway.fill_depth=0.12", "run.end_time=2.0", "run.output_interval=1.0",
+    s = scene("plunging", "fishway.fill_depth=0.10", "run.end_time=2.0", "run.output_interval=1.0",
               "run.frames=false", *over)
     sim = Simulation(s)
     sim.run()

@@ -30,9 +30,12 @@ def test_fishway_scene_derives_geometry_and_periodic_drop(name):
 
 
 def test_fishway_particle_counts_near_the_seed():
-    # Seed: about 960 (plunging) and 3590 (streaming) particles; the reconstruction holds the water
-    # volume within 5 % (the count is set by the fill, a whole number of lattice rows).
-    assert Simulation(scene("plunging")).n_fluid == pytest.approx(960, rel=0.05)
+    # Seed: about 960 (plunging) and 3590 (streaming) particles.  The streaming reconstruction holds
+    # the water volume within 5 % (the count is set by the fill, a whole number of lattice rows).
+    # The plunging one holds 1044 (+9 %): its fill, 0.18 m, is the one at which both solvers plunge
+    # on a pool whose lengths suit the d0 ladder (scenes/plunging.toml); 0.17 m would give 984 but
+    # is no whole number of 7.5 or 6 mm.  So 10 % there, and the 9 % is written in the scene.
+    assert Simulation(scene("plunging")).n_fluid == pytest.approx(960, rel=0.10)
     assert Simulation(scene("streaming")).n_fluid == pytest.approx(3590, rel=0.05)
 
 
@@ -212,8 +215,8 @@ def test_resume_across_periodic_crossings_is_bit_for_bit(tmp_path):
 
 @pytest.fixture(scope="module")
 def still_pool():
-    """The plunging pool filled to 0.125 m, below its crest (0.15 m at d0 = 0.025 m), for 1.5 s."""
-    s = scene("plunging", "geometry.d0=0.025", "fishway.fill_depth=0.125", "run.end_time=1.5",
+    """The plunging pool filled to 0.10 m, below its crest (0.12 m), at d0 = 0.02 m for 1.5 s."""
+    s = scene("plunging", "geometry.d0=0.02", "fishway.fill_depth=0.10", "run.end_time=1.5",
               "run.frames=false", "run.output_interval=0.05")
     sim = Simulation(s)
     sim.run()
@@ -230,19 +233,19 @@ def test_still_pool_below_the_crest_never_reaches_it(still_pool):
 
 
 @pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity "
-                   "noise at d0 = 0.025 m reaches 0.1-0.26 m/s max within 1.5 s")
+                   "noise at d0 = 0.02 m reaches 0.1-0.26 m/s max within 1.5 s")
 def test_still_pool_stays_at_rest(still_pool):
     """The seed's still pool must stay still: spurious speeds within 5 % of sqrt(g h), the level
     at mid-pool within one lattice row."""
     speeds = [r["max_speed"] for r in still_pool.rows]
-    assert max(speeds) < 0.05 * math.sqrt(9.81 * 0.125), speeds
+    assert max(speeds) < 0.05 * math.sqrt(9.81 * 0.10), speeds
     levels = [r["level_mid_pool"] for r in still_pool.rows]
     assert max(levels) - min(levels) <= 1.01 * still_pool.d0
 
 
 def _still_pool_rms(*overrides) -> tuple[float, dict]:
     """RMS speed (m/s) after 1 s in the plunging pool filled below its crest at d0 = 0.01 m."""
-    s = scene("plunging", "fishway.fill_depth=0.12", "run.end_time=1.0", "run.output_interval=0.5",
+    s = scene("plunging", "fishway.fill_depth=0.10", "run.end_time=1.0", "run.output_interval=0.5",
               "run.frames=false", *overrides)
     sim = Simulation(s)
     summary = sim.run()
@@ -260,7 +263,7 @@ def test_fishway_numerics_are_quieter_than_the_standard_set():
                                   'numerics.source="density"', "numerics.source_relaxation=0.2")
     assert summary["ppe"]["failures"] == 0 and summary["diagnostics"]["nonfinite"] == 0
     assert quiet < 0.6 * standard, (quiet, standard)
-    assert quiet < 0.06  # 5 % of sqrt(g h) = 0.054 m/s for h = 0.12 m, rounded up
+    assert quiet < 0.05  # 5 % of sqrt(g h) = 0.0495 m/s for h = 0.10 m, rounded up
 
 
 def test_divergence_weight_outside_its_range_names_the_key():
@@ -271,12 +274,12 @@ def test_divergence_weight_outside_its_range_names_the_key():
 
 @pytest.fixture(scope="module")
 def short_fishway_run(tmp_path_factory):
-    """The plunging scene at d0 = 0.025 m (~100 particles) for 2 s, frames written, then analysed
+    """The plunging scene at d0 = 0.02 m (258 particles) for 2 s, frames written, then analysed
     the way `make plunging` does (the developed period moved to 1 s)."""
     from mps._fishway import analyse_run
 
     out = tmp_path_factory.mktemp("fishway") / "run"
-    s = scene("plunging", "geometry.d0=0.025", "run.end_time=2.0", "fishway.developed_from=1.0",
+    s = scene("plunging", "geometry.d0=0.02", "run.end_time=2.0", "fishway.developed_from=1.0",
               "fishway.picture_times=[1.5, 2.0]")
     sim = Simulation(s, out=out, log=lambda m: None)
     summary = sim.run()
@@ -294,8 +297,8 @@ def test_short_fishway_run_end_to_end(short_fishway_run):
     assert result["regime"] in ("plunging", "streaming") and math.isfinite(result["Qt"])
     assert result["q_crest"] > 0  # water over the crest flows downstream
     # Over 1 s the two sections pass the same water up to what is stored between them: at this
-    # resolution one particle is 6.25e-4 m^2, so allow 5 particles' worth per second.
-    assert abs(result["q_mid_pool"] - result["q_crest"]) <= 5 * 0.025**2 / 1.0
+    # resolution one particle is 4e-4 m^2, so allow 5 particles' worth per second.
+    assert abs(result["q_mid_pool"] - result["q_crest"]) <= 5 * 0.02**2 / 1.0
 
 
 def test_cli_analyse_reports_a_missing_run_in_one_line(tmp_path):

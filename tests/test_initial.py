@@ -55,7 +55,7 @@ def test_no_water_on_the_lattice_is_refused():
 def test_a_run_from_an_initial_state_starts_there_and_resumes_bit_for_bit(tmp_path):
     """The run starts with the given particles and velocities, says so in its plan and summary,
     keeps them in its directory and resumes from a checkpoint exactly as if uninterrupted."""
-    over = ("geometry.d0=0.025", "run.end_time=0.2", "run.output_interval=0.05", "run.frames=false",
+    over = ("geometry.d0=0.02", "run.end_time=0.2", "run.output_interval=0.05", "run.frames=false",
             "run.checkpoint_wall_seconds=1e-9")
     s = scene("plunging", *over)
     pts, vel = _water_block(0.01, 0.46, 0.18)

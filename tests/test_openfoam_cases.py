@@ -50,17 +50,18 @@ def test_mesh_blocks_follow_the_scene(name):
 
 
 @pytest.mark.parametrize(
-    "dx, key",
+    "sets, dx, key",
     [
-        (0.02, "fishway.slope"),          # plunging drop 0.05 m is not a multiple of 0.02 m
-        (0.03, "fishway.pool_length"),    # 0.46 m of pool is not a multiple of 0.03 m
-        (-0.01, "--dx"),
-        (float("nan"), "--dx"),
+        ((), 0.02, "fishway.pool_length"),        # 0.57 m of pool is not a multiple of 0.02 m
+        ((), 0.019, "fishway.weir_thickness"),    # 0.57 m is 30 cells of 0.019 m, the 0.03 m weir is not
+        (("geometry.d0=0.015", "fishway.slope=0.125"), 0.01, "fishway.slope"),  # drop 0.075 m
+        ((), -0.01, "--dx"),
+        ((), float("nan"), "--dx"),
     ],
 )
-def test_mesh_size_that_does_not_fit_names_the_key(dx, key):
+def test_mesh_size_that_does_not_fit_names_the_key(sets, dx, key):
     with pytest.raises(CaseError, match=key.replace(".", r"\.").replace("-", r"\-")):
-        PoolMesh.of(scene("plunging").fishway, dx)
+        PoolMesh.of(scene("plunging", *sets).fishway, dx)
 
 
 def test_split_gravity_makes_p_rgh_periodic():
@@ -136,7 +137,7 @@ def test_dam_break_tank_case_runs_and_measures_the_front(tmp_path):
 
 def test_cli_bad_dx_is_one_line_naming_the_key(tmp_path):
     r = subprocess.run(
-        [sys.executable, "-m", "openfoam_cases", "build", str(SCENES / "plunging.toml"), "--dx", "0.03",
+        [sys.executable, "-m", "openfoam_cases", "build", str(SCENES / "plunging.toml"), "--dx", "0.02",
          "--out", str(tmp_path / "c")],
         capture_output=True, text=True, cwd=ROOT,
     )
@@ -250,7 +251,7 @@ def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
     from openfoam_cases._results import water_snapshots
     from openfoam_cases._run import run_case
 
-    case = _short_case(tmp_path, "still", 1.0, 0.5, "fishway.fill_depth=0.12")
+    case = _short_case(tmp_path, "still", 1.0, 0.5, "fishway.fill_depth=0.08")
     s = run_case(case, progress=False, log=lambda *a: None)
     assert abs(s["q_crest"]) < 1e-6     # m^2/s: no water over a crest 4 cm above the surface
     assert abs(s["water_area_change"]) < 1e-5
@@ -375,7 +376,8 @@ def test_cascade_mesh_is_the_pools_in_a_row():
     # The inlet is a band of pool 0's upstream face over the crest of the pool before it (P + Delta):
     # two cells at least, the critical depth rounded up to whole cells.
     assert m.inlet_depth == pytest.approx(2 * dx)
-    assert len(patches["inlet"]["faces"]) == 1 and P + D + m.inlet_depth in m.y_levels
+    assert len(patches["inlet"]["faces"]) == 1
+    assert min(abs(y - (P + D + m.inlet_depth)) for y in m.y_levels) < 1e-12  # m: a level, to rounding
     q = 0.03  # critical depth (q^2/g)^(1/3) = 0.045 m -> 5 cells
     assert CascadeMesh.of(fw, dx, n, q, 9.81).inlet_depth == pytest.approx(5 * dx)
     assert CascadeMesh.of(fw, dx, n, q, 9.81).n_cells == expected  # the band splits blocks, not cells
