@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -175,8 +176,10 @@ def test_comparison_refuses_runs_of_different_pools(compared, tmp_path):
     root, _ = compared
     other = tmp_path / "other"
     (other).mkdir()
-    text = (root / "vof" / "scene.toml").read_text().replace("fill_depth = 0.2", "fill_depth = 0.19")
-    (other / "scene.toml").write_text(text)
+    text = (root / "vof" / "scene.toml").read_text()
+    other_text = re.sub(r"fill_depth = [0-9.eE+-]+", "fill_depth = 0.123", text)
+    assert other_text != text  # the pools differ in their fill only
+    (other / "scene.toml").write_text(other_text)
     with pytest.raises(CompareError, match="fishway.fill_depth"):
         compare_runs(root / "mps", other, tmp_path / "out", log=lambda *a: None)
 

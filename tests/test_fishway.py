@@ -296,9 +296,20 @@ def test_short_fishway_run_end_to_end(short_fishway_run):
         assert (out / f).exists(), f
     assert result["regime"] in ("plunging", "streaming") and math.isfinite(result["Qt"])
     assert result["q_crest"] > 0  # water over the crest flows downstream
-    # Over 1 s the two sections pass the same water up to what is stored between them: at this
-    # resolution one particle is 4e-4 m^2, so allow 5 particles' worth per second.
-    assert abs(result["q_mid_pool"] - result["q_crest"]) <= 5 * 0.02**2 / 1.0
+    # The two sections pass the same water up to what is stored between them, and every crossing is
+    # counted: q_crest - q_mid = (N(2 s) - N(1 s)) d0^2 / 1 s, N the fluid particles in
+    # 0 <= x < x_mid read from the frames.  Exact to the particle (1e-9: the float sums).
+    import meshio
+
+    d0, x_mid = 0.02, Simulation(scene("plunging", "geometry.d0=0.02")).scene.fishway.mid_pool_x
+
+    def between(t):
+        m = meshio.read(out / "frames" / f"frame_{round(t / 0.1):05d}.vtu")
+        x = m.points[m.point_data["kind"] == 0, 0]
+        return int(((x >= 0.0) & (x < x_mid)).sum())
+
+    stored = (between(2.0) - between(1.0)) * d0**2 / 1.0
+    assert result["q_crest"] - result["q_mid_pool"] == pytest.approx(stored, abs=1e-9)
 
 
 def test_cli_analyse_reports_a_missing_run_in_one_line(tmp_path):
