@@ -142,6 +142,8 @@ class KEpsilon(_EddyStress):
         self.strain_filter = scene.effects.turbulence.strain_filter * consts.d0  # m; 0: raw velocities
         self.k = self.eps = self.nu_t = None
         self.wall_stress = scene.effects.turbulence.wall_stress or "wall_function"
+        self.strain_gradient = scene.effects.turbulence.strain_gradient or "mps"
+        self.n0_nd = consts.n0_nd
         self._nu_t_wall = None
 
     def describe(self) -> str:
@@ -149,7 +151,9 @@ class KEpsilon(_EddyStress):
                 f"C2 = {self.C2:g}, log-law epsilon within {self.WALL_LAYER:g} d0 of walls, wall pairs' nu_t: "
                 + ("the wall function's" if self.wall_stress == "wall_function" else "the particle's own")
                 + (f", strain of the velocity smoothed over {self.strain_filter / self.d0:g} d0"
-                   if self.strain_filter else "") + self._folded())
+                   if self.strain_filter else "")
+                + (", strain from the corrected (GC) velocity gradient" if self.strain_gradient == "corrected" else "")
+                + self._folded())
 
     def _allocate(self, n: int) -> None:
         self.k = np.full(n, self.K_INITIAL)
@@ -197,7 +201,7 @@ class KEpsilon(_EddyStress):
                             self.re_lap, self.lap_coeff, self.nu, self.k, self.eps, self.nu_t,
                             self.WALL_LAYER * self.d0, 0.5 * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2,
                             self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2,
-                            self._wall_dist, k_new, eps_new)
+                            self._wall_dist, k_new, eps_new, self.strain_gradient == "corrected", self.n0_nd)
         self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
         np.multiply(self.k, self.k, out=self.nu_t)

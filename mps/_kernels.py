@@ -351,7 +351,7 @@ def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, ou
 @njit(cache=True, parallel=True)
 def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd, grad_coeff, re, lap_coeff, nu, k,
                       eps, nu_t, wall_layer, wall_offset, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min,
-                      strain2, wall_dist, k_out, eps_out):
+                      strain2, wall_dist, k_out, eps_out, corrected, n0_nd):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
 
@@ -367,7 +367,9 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
     Laplacian model with the pair's mean diffusivity over fluid neighbours only (zero flux through
     walls and the free surface); the sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
     ``wall_layer`` of the wall surface eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
-    standard wall function (OpenFOAM's epsilonWallFunction)."""
+    standard wall function (OpenFOAM's epsilonWallFunction).  ``corrected``: the velocity gradient
+    takes the correction matrix C_i = [(1/n0) sum w r (x) r / r^2]^-1 (GC) in place of d/n0
+    (``n0_nd``: the number density's n0), exact for a linear field on a truncated support."""
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -378,6 +380,9 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
         gxy = 0.0
         gyx = 0.0
         gyy = 0.0
+        mxx = 0.0
+        mxy = 0.0
+        myy = 0.0
         dmin2 = np.inf
         for m in range(start[i], start[i + 1]):
             j = nbr[m]
@@ -396,11 +401,20 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
                 gxy += f * dux * dy
                 gyx += f * duy * dx
                 gyy += f * duy * dy
+                if corrected:
+                    mxx += f * dx * dx
+                    mxy += f * dx * dy
+                    myy += f * dy * dy
             if j < n_fluid and r2 < re * re:
                 w = weight(np.sqrt(r2), re)
                 nut_ij = 0.5 * (nut_i + nu_t[j])
                 dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                 de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
+        if corrected:
+            # grad u_a = C (b_a / n0), b_a = (g_ax, g_ay); written as d/n0 times C b_a / d.
+            cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0_nd)
+            gxx, gxy = (cxx * gxx + cxy * gxy) / 2.0, (cxy * gxx + cyy * gxy) / 2.0
+            gyx, gyy = (cxx * gyx + cxy * gyy) / 2.0, (cxy * gyx + cyy * gyy) / 2.0
         s2 = _strain2_of_gradient(gxx, gxy, gyx, gyy, grad_coeff)
         # y: the distance to the wall surface, which lies half a spacing short of the nearest wall
         # particle (the first row's y is d0/2, as a wall-adjacent cell centre's in OpenFOAM).

@@ -93,6 +93,8 @@ TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon")
 
 WALL_STRESSES = ("particle", "wall_function")
 """How the MPS k-epsilon closure gives a fluid particle's wall pairs an eddy viscosity."""
+STRAIN_GRADIENTS = ("mps", "corrected")
+"""The velocity gradient whose strain rate produces k in the MPS k-epsilon closure."""
 
 
 @dataclass(frozen=True)
@@ -123,6 +125,12 @@ class TurbulenceEffect:
     the strain rate that produces k (0: none, the raw particle velocities).  Why an option: the
     particle-scale velocity noise of MPS is seen as shear and produces k in still water (measured:
     nu_t 4.9e-4 m^2/s after 6 s in a still pool, README "Fishway")."""
+    strain_gradient: str | None = None
+    """MPS k-epsilon only (unset: 'mps'): the velocity gradient of the strain rate that produces k
+    and epsilon.  'mps': (d/n0) sum (u_j - u_i) (x) r_ij w / r^2, which falls short on a truncated
+    support (the free surface: about n_i / n0 of the gradient); 'corrected': the same sums with
+    the correction matrix C_i = [(1/n0) sum w r (x) r / r^2]^-1 of GC (Khayyer & Gotoh 2011) in
+    place of d/n0, exact for linear fields on any support."""
 
 
 @dataclass(frozen=True)
@@ -517,6 +525,11 @@ def check_scene(s: Scene) -> None:
                          f"got {tu.wall_stress!r}")
     if tu is not None and tu.wall_stress is not None and tu.model != "k_epsilon":
         raise SceneError(f"effects.turbulence.wall_stress: belongs to the k_epsilon model, not {tu.model!r}")
+    if tu is not None and tu.strain_gradient is not None and tu.strain_gradient not in STRAIN_GRADIENTS:
+        raise SceneError(f"effects.turbulence.strain_gradient: must be one of {', '.join(STRAIN_GRADIENTS)}, "
+                         f"got {tu.strain_gradient!r}")
+    if tu is not None and tu.strain_gradient is not None and tu.model != "k_epsilon":
+        raise SceneError(f"effects.turbulence.strain_gradient: belongs to the k_epsilon model, not {tu.model!r}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")

@@ -10,7 +10,7 @@ import pytest
 from mps import EFFECTS, Simulation
 from mps import _kernels as K
 from mps._effects import TURBULENCE_CLOSURES
-from mps._scene import Effects
+from mps._scene import STRAIN_GRADIENTS, Effects
 
 from .conftest import ROOT, scene
 
@@ -130,7 +130,10 @@ def test_scene_without_turbulence_computes_no_eddy_viscosity(monkeypatch, small_
                                            ("effects.turbulence={strain_filter = 3.0}", "strain_filter"),
                                            ('effects.turbulence={model="k_epsilon", wall_stress = "slip"}',
                                             "wall_stress"),
-                                           ('effects.turbulence={wall_stress = "particle"}', "wall_stress")])
+                                           ('effects.turbulence={wall_stress = "particle"}', "wall_stress"),
+                                           ('effects.turbulence={model="k_epsilon", strain_gradient = "exact"}',
+                                            "strain_gradient"),
+                                           ('effects.turbulence={strain_gradient = "corrected"}', "strain_gradient")])
 def test_bad_turbulence_values_name_the_key(override, key):
     from mps import SceneError
 
@@ -163,7 +166,7 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
                             eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, 0.5 * eff.d0, dt,
                             eff.C_MU,
                             eff.C1, eff.C2, eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, strain2,
-                            wall_dist, kn, en)
+                            wall_dist, kn, en, False, eff.n0_nd)
         k, eps = kn, en
     m = 1.0 / (eff.C2 - 1.0)
     tau = m * k0 / e0
@@ -174,12 +177,15 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
     assert np.allclose(eps, e0 * (1 + t / tau) ** (-m - 1), rtol=1e-2)
 
 
+@pytest.mark.parametrize("strain_gradient", STRAIN_GRADIENTS)
 @pytest.mark.parametrize("strain_filter", [0.0, 3.1])
-def test_k_epsilon_strain_and_wall_function(strain_filter):
+def test_k_epsilon_strain_and_wall_function(strain_filter, strain_gradient):
     """u = (gamma y, 0): 2 S:S = gamma^2 on fully surrounded particles (exact lattice gradient of a
     linear field, and the Shepard smoothing reproduces a linear field on a full support); next to
-    a wall eps is the log-law value C_mu^0.75 k^1.5 / (kappa y)."""
-    sim, eff = _k_epsilon_sim(f"effects.turbulence.strain_filter={strain_filter}")
+    a wall eps is the log-law value C_mu^0.75 k^1.5 / (kappa y).  At the free surface (the top
+    rows, a truncated support) the corrected gradient is exact too, the plain MPS one falls short."""
+    sim, eff = _k_epsilon_sim(f"effects.turbulence.strain_filter={strain_filter}",
+                              f'effects.turbulence.strain_gradient="{strain_gradient}"')
     gamma = 3.0
     sim.vel[: sim.n_fluid, 0] = gamma * sim.pos[: sim.n_fluid, 1]
     sim.vel[sim.n_fluid:] = 0.0
@@ -194,6 +200,12 @@ def test_k_epsilon_strain_and_wall_function(strain_filter):
     assert np.allclose(eff.eps[near], expected, rtol=1e-12)
     # Production P = nu_t gamma^2 raised k inside over one step (from the seed value 1e-4).
     assert (eff.k[inner] > eff.K_INITIAL).all()
+    top = (x > 0.06) & (x < 0.34) & (y > 0.2 - eff.d0)  # the surface row: half a support
+    if strain_filter == 0.0:  # (the Shepard smoothing is not linear-exact on a truncated support)
+        if strain_gradient == "corrected":
+            assert np.allclose(eff._strain2[top], gamma**2, rtol=1e-9)
+        else:  # the sums over half a support: (n_i / n0)^2 of it at most
+            assert (eff._strain2[top] < 0.9 * gamma**2).all()
 
 
 def _still_pool_k(*over) -> float:
