@@ -143,6 +143,7 @@ class KEpsilon(_EddyStress):
         self.k = self.eps = self.nu_t = None
         self.wall_stress = scene.effects.turbulence.wall_stress or "wall_function"
         self.strain_gradient = scene.effects.turbulence.strain_gradient or "mps"
+        self.wall_production = scene.effects.turbulence.wall_production or "strain"
         self.n0_nd = consts.n0_nd
         self._nu_t_wall = None
 
@@ -152,7 +153,11 @@ class KEpsilon(_EddyStress):
                 + ("the wall function's" if self.wall_stress == "wall_function" else "the particle's own")
                 + (f", strain of the velocity smoothed over {self.strain_filter / self.d0:g} d0"
                    if self.strain_filter else "")
-                + (", strain from the corrected (GC) velocity gradient" if self.strain_gradient == "corrected" else "")
+                + {"mps": "", "corrected": ", strain from the corrected (GC) velocity gradient",
+                   "corrected_fluid": ", strain from the corrected (GC) velocity gradient over fluid neighbours"
+                   }[self.strain_gradient]
+                + (", the wall function's production in the wall layer" if self.wall_production == "wall_function"
+                   else "")
                 + self._folded())
 
     def _allocate(self, n: int) -> None:
@@ -201,7 +206,8 @@ class KEpsilon(_EddyStress):
                             self.re_lap, self.lap_coeff, self.nu, self.k, self.eps, self.nu_t,
                             self.WALL_LAYER * self.d0, 0.5 * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2,
                             self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2,
-                            self._wall_dist, k_new, eps_new, self.strain_gradient == "corrected", self.n0_nd)
+                            self._wall_dist, k_new, eps_new, _STRAIN_MODES[self.strain_gradient], self.n0_nd,
+                            self.wall_production == "wall_function", self.E_LOG, self.Y_PLUS_LAM)
         self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
         np.multiply(self.k, self.k, out=self.nu_t)
@@ -217,6 +223,9 @@ class KEpsilon(_EddyStress):
         K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve,
                                     self.re_lap, self.lap_coeff, self.molecular_nu, self.nu_t, nu_t_wall, acc)
 
+
+_STRAIN_MODES = {"mps": K.STRAIN_MPS, "corrected": K.STRAIN_CORRECTED, "corrected_fluid": K.STRAIN_CORRECTED_FLUID}
+"""The scene's effects.turbulence.strain_gradient by the kernel's gradient_mode."""
 
 TURBULENCE_CLOSURES = {"smagorinsky": Turbulence, "k_epsilon": KEpsilon}
 """The MPS turbulence closures by the scene's effects.turbulence.model."""

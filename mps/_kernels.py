@@ -348,10 +348,14 @@ def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, ou
         out[i, 1] = sy / sw
 
 
+STRAIN_MPS, STRAIN_CORRECTED, STRAIN_CORRECTED_FLUID = 0, 1, 2
+"""The velocity gradients of the k-epsilon strain rate (``k_epsilon_advance``'s gradient_mode)."""
+
+
 @njit(cache=True, parallel=True)
 def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd, grad_coeff, re, lap_coeff, nu, k,
                       eps, nu_t, wall_layer, wall_offset, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min,
-                      strain2, wall_dist, k_out, eps_out, corrected, n0_nd):
+                      strain2, wall_dist, k_out, eps_out, gradient_mode, n0_nd, wall_production, e_log, y_plus_lam):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
 
@@ -367,9 +371,17 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
     Laplacian model with the pair's mean diffusivity over fluid neighbours only (zero flux through
     walls and the free surface); the sinks implicitly (k/(1 + dt eps/k)), so k and eps stay positive at any dt.  Within
     ``wall_layer`` of the wall surface eps takes the log-law value C_mu^0.75 k^1.5 / (kappa y) of the
-    standard wall function (OpenFOAM's epsilonWallFunction).  ``corrected``: the velocity gradient
-    takes the correction matrix C_i = [(1/n0) sum w r (x) r / r^2]^-1 (GC) in place of d/n0
-    (``n0_nd``: the number density's n0), exact for a linear field on a truncated support."""
+    standard wall function (OpenFOAM's epsilonWallFunction).
+
+    ``gradient_mode`` (the velocity gradient of S): STRAIN_MPS, the sums above; STRAIN_CORRECTED,
+    the same sums with the correction matrix C_i = [(1/n0) sum w r (x) r / r^2]^-1 (GC) in place of
+    d/n0 (``n0_nd``: the number density's n0), exact for a linear field on a truncated support;
+    STRAIN_CORRECTED_FLUID, that over fluid neighbours only (the wall's zero velocity left out, as
+    a cell-centred gradient leaves it out of every cell but the wall-adjacent one).
+    ``wall_production``: within ``wall_layer`` P is the wall function's,
+    (nu + nu_t,w) (|u_i| / y) C_mu^0.25 k^0.5 / (kappa y), nu_t,w the nutkWallFunction value
+    (``e_log``, ``y_plus_lam``) - OpenFOAM's epsilonWallFunction replaces G so in wall cells -
+    instead of nu_t 2 S:S."""
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -393,7 +405,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
             r2 = dx * dx + dy * dy
             if j >= n_fluid and r2 < dmin2:
                 dmin2 = r2
-            if r2 < re_nd * re_nd:
+            if r2 < re_nd * re_nd and (gradient_mode != STRAIN_CORRECTED_FLUID or j < n_fluid):
                 f = weight(np.sqrt(max(r2, (_R_FLOOR * re_nd) ** 2)), re_nd) / max(r2, (_R_FLOOR * re_nd) ** 2)
                 dux = vel[j, 0] - vel[i, 0]
                 duy = vel[j, 1] - vel[i, 1]
@@ -401,7 +413,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
                 gxy += f * dux * dy
                 gyx += f * duy * dx
                 gyy += f * duy * dy
-                if corrected:
+                if gradient_mode != STRAIN_MPS:
                     mxx += f * dx * dx
                     mxy += f * dx * dy
                     myy += f * dy * dy
@@ -410,7 +422,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
                 nut_ij = 0.5 * (nut_i + nu_t[j])
                 dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                 de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
-        if corrected:
+        if gradient_mode != STRAIN_MPS:
             # grad u_a = C (b_a / n0), b_a = (g_ax, g_ay); written as d/n0 times C b_a / d.
             cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0_nd)
             gxx, gxy = (cxx * gxx + cxy * gxy) / 2.0, (cxy * gxx + cyy * gxy) / 2.0
@@ -422,6 +434,12 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
         strain2[i] = s2
         wall_dist[i] = y_wall
         production = nut_i * s2
+        if wall_production and y_wall < wall_layer:
+            ck = c_mu ** 0.25 * np.sqrt(k[i])
+            yp = ck * y_wall / nu
+            nut_w = nu * (kappa * yp / np.log(e_log * yp) - 1.0) if yp > y_plus_lam else 0.0
+            speed = np.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
+            production = (nu + nut_w) * (speed / y_wall) * ck / (kappa * y_wall)
         kn = (k[i] + dt * (production + lap_coeff * dk)) / (1.0 + dt * eps[i] / k[i])
         kn = max(kn, k_min)
         if y_wall < wall_layer:

@@ -93,8 +93,10 @@ TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon")
 
 WALL_STRESSES = ("particle", "wall_function")
 """How the MPS k-epsilon closure gives a fluid particle's wall pairs an eddy viscosity."""
-STRAIN_GRADIENTS = ("mps", "corrected")
+STRAIN_GRADIENTS = ("mps", "corrected", "corrected_fluid")
 """The velocity gradient whose strain rate produces k in the MPS k-epsilon closure."""
+WALL_PRODUCTIONS = ("strain", "wall_function")
+"""How the MPS k-epsilon closure produces k in the wall layer."""
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,14 @@ class TurbulenceEffect:
     and epsilon.  'mps': (d/n0) sum (u_j - u_i) (x) r_ij w / r^2, which falls short on a truncated
     support (the free surface: about n_i / n0 of the gradient); 'corrected': the same sums with
     the correction matrix C_i = [(1/n0) sum w r (x) r / r^2]^-1 of GC (Khayyer & Gotoh 2011) in
-    place of d/n0, exact for linear fields on any support."""
+    place of d/n0, exact for linear fields on any support; 'corrected_fluid': that over the fluid
+    neighbours only, leaving the wall's zero velocity out (a cell-centred gradient leaves it out of
+    every cell but the wall-adjacent one, whose production the wall function replaces)."""
+    wall_production: str | None = None
+    """MPS k-epsilon only (unset: 'strain'): the production of k in the wall layer (the first row).
+    'strain': nu_t 2 S:S as everywhere; 'wall_function': the log law's,
+    (nu + nu_t,w) (|u| / y) C_mu^0.25 k^0.5 / (kappa y), as OpenFOAM's epsilonWallFunction sets G
+    in wall-adjacent cells (the interFoam reference)."""
 
 
 @dataclass(frozen=True)
@@ -530,6 +539,11 @@ def check_scene(s: Scene) -> None:
                          f"got {tu.strain_gradient!r}")
     if tu is not None and tu.strain_gradient is not None and tu.model != "k_epsilon":
         raise SceneError(f"effects.turbulence.strain_gradient: belongs to the k_epsilon model, not {tu.model!r}")
+    if tu is not None and tu.wall_production is not None and tu.wall_production not in WALL_PRODUCTIONS:
+        raise SceneError(f"effects.turbulence.wall_production: must be one of {', '.join(WALL_PRODUCTIONS)}, "
+                         f"got {tu.wall_production!r}")
+    if tu is not None and tu.wall_production is not None and tu.model != "k_epsilon":
+        raise SceneError(f"effects.turbulence.wall_production: belongs to the k_epsilon model, not {tu.model!r}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")

@@ -133,7 +133,10 @@ def test_scene_without_turbulence_computes_no_eddy_viscosity(monkeypatch, small_
                                            ('effects.turbulence={wall_stress = "particle"}', "wall_stress"),
                                            ('effects.turbulence={model="k_epsilon", strain_gradient = "exact"}',
                                             "strain_gradient"),
-                                           ('effects.turbulence={strain_gradient = "corrected"}', "strain_gradient")])
+                                           ('effects.turbulence={strain_gradient = "corrected"}', "strain_gradient"),
+                                           ('effects.turbulence={model="k_epsilon", wall_production = "log"}',
+                                            "wall_production"),
+                                           ('effects.turbulence={wall_production = "strain"}', "wall_production")])
 def test_bad_turbulence_values_name_the_key(override, key):
     from mps import SceneError
 
@@ -166,7 +169,7 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
                             eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, 0.5 * eff.d0, dt,
                             eff.C_MU,
                             eff.C1, eff.C2, eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, strain2,
-                            wall_dist, kn, en, False, eff.n0_nd)
+                            wall_dist, kn, en, K.STRAIN_MPS, eff.n0_nd, False, eff.E_LOG, eff.Y_PLUS_LAM)
         k, eps = kn, en
     m = 1.0 / (eff.C2 - 1.0)
     tau = m * k0 / e0
@@ -202,10 +205,38 @@ def test_k_epsilon_strain_and_wall_function(strain_filter, strain_gradient):
     assert (eff.k[inner] > eff.K_INITIAL).all()
     top = (x > 0.06) & (x < 0.34) & (y > 0.2 - eff.d0)  # the surface row: half a support
     if strain_filter == 0.0:  # (the Shepard smoothing is not linear-exact on a truncated support)
-        if strain_gradient == "corrected":
+        if strain_gradient != "mps":
             assert np.allclose(eff._strain2[top], gamma**2, rtol=1e-9)
         else:  # the sums over half a support: (n_i / n0)^2 of it at most
             assert (eff._strain2[top] < 0.9 * gamma**2).all()
+
+
+def test_k_epsilon_wall_production_is_the_wall_functions():
+    """effects.turbulence.wall_production = "wall_function": in the first row k is produced at
+    OpenFOAM's epsilonWallFunction rate (nu + nu_t,w) (|u| / y) C_mu^0.25 k^0.5 / (kappa y), not at
+    nu_t 2 S:S.  From uniform k and eps (no diffusion in the first step) the step's k gives P back."""
+    sim, eff = _k_epsilon_sim('effects.turbulence.wall_production="wall_function"')
+    gamma, dt = 3.0, 1.0e-3
+    sim.vel[: sim.n_fluid, 0] = gamma * sim.pos[: sim.n_fluid, 1]
+    sim.vel[sim.n_fluid:] = 0.0
+    sim.step_dt = dt
+    eff.accelerate(sim, np.zeros((sim.n_fluid, 2)))
+    k0, e0 = eff.K_INITIAL, eff.EPS_INITIAL
+    x, y = sim.pos[: sim.n_fluid].T
+    floor = np.isclose(eff._wall_dist, 0.5 * sim.d0) & (x > 0.05) & (x < 0.35)  # the floor's first row
+    assert floor.any()
+    production = (eff.k[floor] * (1.0 + dt * e0 / k0) - k0) / dt
+    yw = eff._wall_dist[floor]
+    ck = eff.C_MU**0.25 * np.sqrt(k0)
+    yp = ck * yw / eff.nu
+    assert (yp > eff.Y_PLUS_LAM).all()  # the log region: nu_t,w > 0
+    nut_w = eff.nu * (eff.KAPPA * yp / np.log(eff.E_LOG * yp) - 1.0)
+    expected = (eff.nu + nut_w) * (gamma * y[floor] / yw) * ck / (eff.KAPPA * yw)
+    assert np.allclose(production, expected, rtol=1e-9)  # round-off of the implicit sink only
+    # Above the wall layer production stays nu_t 2 S:S (2 S:S = gamma^2 there).
+    inner = (x > 0.06) & (x < 0.34) & (y > 0.06) & (y < 0.14)
+    nut0 = eff.C_MU * k0**2 / e0
+    assert np.allclose((eff.k[inner] * (1.0 + dt * e0 / k0) - k0) / dt, nut0 * gamma**2, rtol=1e-9)
 
 
 def _still_pool_k(*over) -> float:
