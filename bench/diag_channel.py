@@ -44,7 +44,7 @@ def main() -> int:
     ap.add_argument("--end-time", type=float, default=70.0)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--stress-steps", type=int, default=0, metavar="N",
-                    help="then N more steps, sampling the rows' resolved stress -<u'v'> every 10th")
+                    help="then N more steps: the shear stress across the rows, by stage")
     a = ap.parse_args()
     bad = [kv for kv in a.set if "=" not in kv]
     if bad:
@@ -80,37 +80,70 @@ def main() -> int:
 
 
 def stress_budget(sim, eff, steps: int) -> None:
-    """The shear stress across each row face, time-averaged over ``steps`` steps: the total the
-    momentum balance needs, g_x (H - y); the closure's (nu + nu_t) du/dy from the row means; and the
-    resolved -<u'v'> of the particles about their row mean (their own velocity fluctuations)."""
+    """The shear stress across each row face y_f, time-averaged over ``steps`` steps, by the part
+    of the step that carries it: the x-momentum per unit time and length that the water above y_f
+    gains from each stage, sum over its particles of du d0^2 / (dt L), taken with the opposite sign
+    (the stress the water below exerts on it; the momentum balance needs g_x (H - y_f) in all).
+    Stages: the closure (the predict stage's stress, gravity taken out), the collision step, the
+    pressure correction.  Also the resolved -<u'v'> of the particles about their row means."""
+    import mps._kernels as K
+
     d0, n = sim.d0, sim.n_fluid
     nrow = int(round(H / d0))
+    gain = {name: np.zeros(nrow) for name in ("closure", "collision", "pressure")}
     uv = np.zeros(nrow)
-    um = np.zeros(nrow)
-    nut = np.zeros(nrow)
+    held = {}
+    collide = K.collide
+
+    def collide_recorded(pos, vel, *args):
+        held["before"] = vel[:n].copy()
+        out = collide(pos, vel, *args)
+        held["after"] = vel[:n].copy()
+        return out
+
+    K.collide = collide_recorded
     samples = 0
-    for s in range(steps):
-        sim.step(sim.nominal_dt())
-        if s % 10:
-            continue
-        y, u, v = sim.pos[:n, 1], sim.vel[:n, 0], sim.vel[:n, 1]
-        row = np.clip((y / d0).astype(int), 0, nrow - 1)
-        for r in range(nrow):
-            sel = row == r
-            if sel.sum() > 1:
-                du, dv = u[sel] - u[sel].mean(), v[sel] - v[sel].mean()
-                uv[r] += (du * dv).mean()
-                um[r] += u[sel].mean()
-                nut[r] += eff.nu_t[sel].mean()
-        samples += 1
-    uv, um, nut = uv / samples, um / samples, nut / samples
-    print(f"stress across row faces (m^2/s^2), {samples} samples over {steps} steps:")
-    print(" y (m)   total g_x(H-y)  closure (nu+nu_t)du/dy  resolved -<u'v'>")
-    for r in range(nrow - 1):
-        yf = (r + 1) * d0
-        closure = (NU + 0.5 * (nut[r] + nut[r + 1])) * (um[r + 1] - um[r]) / d0
-        resolved = -0.5 * (uv[r] + uv[r + 1])
-        print(f"{yf:.3f}  {GX * (H - yf):.2e}        {closure:.2e}                {resolved:.2e}")
+    try:
+        for _ in range(steps):
+            dt = sim.nominal_dt()
+            row = np.clip((sim.pos[:n, 1] / d0).astype(int), 0, nrow - 1)
+            u0 = sim.vel[:n, 0].copy()
+            held.clear()
+            sim.predict(dt)
+            before = held.get("before", sim.vel[:n])[:, 0]
+            after = held.get("after", sim.vel[:n])[:, 0]
+            sim.detect_surface()
+            sim.solve_pressure(dt)
+            sim.correct(dt)
+            sim.t += dt
+            sim.steps += 1
+            for name, du in (("closure", before - u0 - GX * dt), ("collision", after - before),
+                             ("pressure", sim.vel[:n, 0] - after)):
+                gain[name] += np.bincount(row, weights=du, minlength=nrow)[:nrow] * d0 * d0 / (dt * L)
+            if samples < steps // 10:  # every step: the resolved stress on a tenth of them is plenty
+                y, u, v = sim.pos[:n, 1], sim.vel[:n, 0], sim.vel[:n, 1]
+                r2 = np.clip((y / d0).astype(int), 0, nrow - 1)
+                for r in range(nrow):
+                    sel = r2 == r
+                    if sel.sum() > 1:
+                        uv[r] += ((u[sel] - u[sel].mean()) * (v[sel] - v[sel].mean())).mean()
+                samples += 1
+    finally:
+        K.collide = collide
+    for name in gain:
+        gain[name] /= steps
+    uv /= max(samples, 1)
+    print(f"stress across row faces (m^2/s^2), {steps} steps:")
+    print(" y_f (m)  needed g_x(H-y)  closure    collision  pressure   sum        resolved -<u'v'>")
+    for f in range(1, nrow):
+        carried = {name: -g[f:].sum() for name, g in gain.items()}
+        total = sum(carried.values())
+        print(f"{f * d0:.3f}    {GX * (H - f * d0):.2e}        {carried['closure']:+.2e}  "
+              f"{carried['collision']:+.2e}  {carried['pressure']:+.2e}  {total:+.2e}  "
+              f"{-0.5 * (uv[f - 1] + uv[f]):+.2e}")
+    wall = {name: -g.sum() for name, g in gain.items()}
+    print(f"0.000    {GX * H:.2e}        {wall['closure']:+.2e}  {wall['collision']:+.2e}  "
+          f"{wall['pressure']:+.2e}  {sum(wall.values()):+.2e}   (the floor: all the water above it)")
 
 
 if __name__ == "__main__":
