@@ -43,6 +43,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--end-time", type=float, default=70.0)
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--numerics", action="append", default=[], metavar="KEY=VALUE",
+                    help="a [numerics] key over the fishway scenes' (a TOML value: gradient='\"seed\"')")
     ap.add_argument("--stress-steps", type=int, default=0, metavar="N",
                     help="then N more steps: the shear stress across the rows, by stage")
     a = ap.parse_args()
@@ -52,6 +54,12 @@ def main() -> int:
     extra = dict(kv.split("=", 1) for kv in a.set)
     with open(ROOT / "scenes" / "plunging.toml", "rb") as fh:
         numerics = tomllib.load(fh)["numerics"]
+    for kv in a.numerics:
+        key, _, value = kv.partition("=")
+        try:
+            numerics[key] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            ap.error(f"--numerics {kv!r}: expected KEY=VALUE with a TOML value")
     try:
         s = channel_scene(numerics, extra, a.end_time)
     except SceneError as e:
