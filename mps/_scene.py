@@ -529,21 +529,14 @@ def check_scene(s: Scene) -> None:
                          f"within the largest kernel radius), got {tu.strain_filter}")
     if tu is not None and tu.strain_filter and tu.model != "k_epsilon":
         raise SceneError(f"effects.turbulence.strain_filter: belongs to the k_epsilon model, not {tu.model!r}")
-    if tu is not None and tu.wall_stress is not None and tu.wall_stress not in WALL_STRESSES:
-        raise SceneError(f"effects.turbulence.wall_stress: must be one of {', '.join(WALL_STRESSES)}, "
-                         f"got {tu.wall_stress!r}")
-    if tu is not None and tu.wall_stress is not None and tu.model != "k_epsilon":
-        raise SceneError(f"effects.turbulence.wall_stress: belongs to the k_epsilon model, not {tu.model!r}")
-    if tu is not None and tu.strain_gradient is not None and tu.strain_gradient not in STRAIN_GRADIENTS:
-        raise SceneError(f"effects.turbulence.strain_gradient: must be one of {', '.join(STRAIN_GRADIENTS)}, "
-                         f"got {tu.strain_gradient!r}")
-    if tu is not None and tu.strain_gradient is not None and tu.model != "k_epsilon":
-        raise SceneError(f"effects.turbulence.strain_gradient: belongs to the k_epsilon model, not {tu.model!r}")
-    if tu is not None and tu.wall_production is not None and tu.wall_production not in WALL_PRODUCTIONS:
-        raise SceneError(f"effects.turbulence.wall_production: must be one of {', '.join(WALL_PRODUCTIONS)}, "
-                         f"got {tu.wall_production!r}")
-    if tu is not None and tu.wall_production is not None and tu.model != "k_epsilon":
-        raise SceneError(f"effects.turbulence.wall_production: belongs to the k_epsilon model, not {tu.model!r}")
+    # The k-epsilon closure's choices: one of its registered names, or unset.
+    for key, allowed in (("wall_stress", WALL_STRESSES), ("strain_gradient", STRAIN_GRADIENTS),
+                         ("wall_production", WALL_PRODUCTIONS)):
+        value = getattr(tu, key) if tu is not None else None
+        if value is not None and value not in allowed:
+            raise SceneError(f"effects.turbulence.{key}: must be one of {', '.join(allowed)}, got {value!r}")
+        if value is not None and tu.model != "k_epsilon":
+            raise SceneError(f"effects.turbulence.{key}: belongs to the k_epsilon model, not {tu.model!r}")
     pe = s.effects.periodic
     if pe is None and not g.tank.side_walls:
         raise SceneError("geometry.tank.side_walls: false needs a periodic boundary ([effects.periodic])")
