@@ -20,23 +20,14 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from mps import Simulation  # noqa: E402
-from mps._scene import SceneError, scene_from_tree  # noqa: E402
+from mps._scene import SceneError  # noqa: E402
+from mps._validation import CHANNEL_DEPTH as H  # noqa: E402
+from mps._validation import CHANNEL_LENGTH as L  # noqa: E402
+from mps._validation import CHANNEL_SLOPE_G as GX  # noqa: E402
+from mps._validation import open_channel_scene  # noqa: E402
 
-H, L, GX, NU = 0.1, 0.3, 0.025, 1.0e-6  # m, m, m/s^2, m^2/s: the test's channel
+NU = 1.0e-6  # m^2/s, the water's
 KAPPA, E_LOG, C_MU = 0.41, 9.8, 0.09
-
-
-def channel_scene(numerics: dict, turbulence: dict, end_time: float):
-    """The test's channel with the fishway scenes' numerics and the given k-epsilon options."""
-    return scene_from_tree({
-        "scene": {"name": "channel"},
-        "geometry": {"d0": 0.01, "tank": {"length": L, "height": 0.4, "side_walls": False},
-                     "fluid": [{"x": [0.0, L], "y": [0.0, H]}]},
-        "effects": {"gravity": {"acceleration": [GX, -9.81]}, "viscosity": {},
-                    "turbulence": {"model": "k_epsilon", **turbulence}, "periodic": {"x0": 0.0, "length": L}},
-        "numerics": numerics,
-        "run": {"end_time": end_time, "output_interval": min(10.0, end_time), "frames": False},
-    })
 
 
 def main() -> int:
@@ -61,7 +52,7 @@ def main() -> int:
         except tomllib.TOMLDecodeError:
             ap.error(f"--numerics {kv!r}: expected KEY=VALUE with a TOML value")
     try:
-        s = channel_scene(numerics, extra, a.end_time)
+        s = open_channel_scene(numerics, extra, a.end_time)
     except SceneError as e:
         print(f"diag_channel: {e}", file=sys.stderr)
         return 2

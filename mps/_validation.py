@@ -45,3 +45,26 @@ def front_error(t: np.ndarray, front_x: np.ndarray, a: float, g: float = 9.81, t
         "Z_sim": z_sim.tolist(),
         "Z_measured": mm[sel, 1].tolist(),
     }
+
+
+CHANNEL_DEPTH, CHANNEL_LENGTH, CHANNEL_SLOPE_G = 0.1, 0.3, 0.025
+"""The k-epsilon open channel (m, m, m/s^2): u* = sqrt(g_x H) = 0.05 m/s."""
+
+
+def open_channel_scene(numerics: dict, turbulence: dict | None = None, end_time: float = 70.0):
+    """A periodic open channel on a flat floor, 10 particles deep (d0 = 0.01 m), driven by g_x along
+    it, with the k-epsilon closure (``turbulence``: its further keys) and the given ``[numerics]``:
+    the check of the closure's wall law against the smooth-wall log law (README "The method")."""
+    from ._scene import scene_from_tree
+
+    H, L = CHANNEL_DEPTH, CHANNEL_LENGTH
+    return scene_from_tree({
+        "scene": {"name": "channel"},
+        "geometry": {"d0": 0.01, "tank": {"length": L, "height": 0.4, "side_walls": False},
+                     "fluid": [{"x": [0.0, L], "y": [0.0, H]}]},
+        "effects": {"gravity": {"acceleration": [CHANNEL_SLOPE_G, -9.81]}, "viscosity": {},
+                    "turbulence": {"model": "k_epsilon", **(turbulence or {})},
+                    "periodic": {"x0": 0.0, "length": L}},
+        "numerics": numerics,
+        "run": {"end_time": end_time, "output_interval": min(10.0, end_time), "frames": False},
+    })

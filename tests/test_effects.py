@@ -356,21 +356,14 @@ def test_k_epsilon_open_channel_follows_the_log_law(gradient_correction):
     gradient correction it reaches 1.05-1.09 m/s at 60-70 s."""
     import tomllib
 
-    from mps._scene import scene_from_tree
+    from mps._validation import CHANNEL_DEPTH as H
+    from mps._validation import CHANNEL_SLOPE_G as gx
+    from mps._validation import open_channel_scene
 
     with open(ROOT / "scenes" / "plunging.toml", "rb") as fh:
         numerics = tomllib.load(fh)["numerics"]
     numerics["gradient_correction"] = gradient_correction
-    H, L, gx = 0.1, 0.3, 0.025
-    s = scene_from_tree({
-        "scene": {"name": "channel"},
-        "geometry": {"d0": 0.01, "tank": {"length": L, "height": 0.4, "side_walls": False},
-                     "fluid": [{"x": [0.0, L], "y": [0.0, H]}]},
-        "effects": {"gravity": {"acceleration": [gx, -9.81]}, "viscosity": {},
-                    "turbulence": {"model": "k_epsilon"}, "periodic": {"x0": 0.0, "length": L}},
-        "numerics": numerics,
-        "run": {"end_time": 70.0, "output_interval": 10.0, "frames": False},
-    })
+    s = open_channel_scene(numerics)
     sim = Simulation(s)
     sim.run()
     u_star = np.sqrt(gx * H)

@@ -301,7 +301,7 @@ def test_short_fishway_run_end_to_end(short_fishway_run):
     # 0 <= x < x_mid read from the frames.  Exact to the particle (1e-9: the float sums).
     import meshio
 
-    d0, x_mid = 0.02, Simulation(scene("plunging", "geometry.d0=0.02")).scene.fishway.mid_pool_x
+    d0, x_mid = 0.02, scene("plunging", "geometry.d0=0.02").fishway.mid_pool_x
 
     def between(t):
         m = meshio.read(out / "frames" / f"frame_{round(t / 0.1):05d}.vtu")
