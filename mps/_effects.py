@@ -256,6 +256,7 @@ class Periodic:
         self.length = pe.length
         self.drop = pe.drop
         self.translation = (pe.length, -pe.drop)
+        self._moved = None
 
     def describe(self) -> str:
         span = f"[{self.x0:g}, {self.x0 + self.length:g}] m"
@@ -267,16 +268,12 @@ class Periodic:
         abscissa, which the discharge is measured from).  Returns, per fluid particle, the multiple
         of the translation it moved by (-1 left downstream, +1 upstream, 0 stayed; int8), or None
         if none moved."""
-        x = pos[:n_fluid, 0]
-        out_hi = x >= self.x0 + self.length
-        out_lo = x < self.x0
-        if not (out_hi.any() or out_lo.any()):
+        if self._moved is None or len(self._moved) != n_fluid:
+            self._moved = np.zeros(n_fluid, np.int8)
+        tx, ty = self.translation
+        if not K.periodic_wrap(pos, n_fluid, self.x0, self.length, tx, ty, passes, self._moved):
             return None
-        pos[:n_fluid][out_hi] -= self.translation
-        pos[:n_fluid][out_lo] += self.translation
-        passes[out_hi] += 1
-        passes[out_lo] -= 1
-        return out_lo.astype(np.int8) - out_hi.astype(np.int8)
+        return self._moved.copy()
 
 
 EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "turbulence": make_turbulence, "periodic": Periodic}

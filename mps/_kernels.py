@@ -198,6 +198,79 @@ def max_displacement(pos, ref, n):
 
 
 # ---------------------------------------------------------------------------------------------
+# Per-particle updates of the step (one thread: a few thousand rows cost less than a parallel
+# region, and the numpy forms allocate a temporary each).
+
+
+@njit(cache=True)
+def advance(pos, vel, acc, dt, n):
+    """Seed eq. (8)-(9), the explicit stage: u* = u + dt a, r* = r + dt u*, for rows < n."""
+    for i in range(n):
+        for c in range(2):
+            vel[i, c] += dt * acc[i, c]
+            pos[i, c] += dt * vel[i, c]
+
+
+@njit(cache=True)
+def apply_pressure_correction(pos, vel, grad, coeff, dt, n):
+    """Seed eqs. (10)-(11): u' = coeff grad p (coeff = -dt/rho), u += u', r += dt u', rows < n."""
+    for i in range(n):
+        for c in range(2):
+            du = coeff * grad[i, c]
+            vel[i, c] += du
+            pos[i, c] += dt * du
+
+
+@njit(cache=True)
+def max_speed2(vel, n):
+    """max |u|^2 over rows < n (NaN if any component is NaN: the step size check sees it)."""
+    m = 0.0
+    for i in range(n):
+        s = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]
+        if s > m or s != s:
+            m = s
+            if s != s:
+                return s
+    return m
+
+
+@njit(cache=True)
+def all_finite(a, b, n):
+    """Whether rows < n of both (n, 2) arrays are finite."""
+    for i in range(n):
+        for c in range(2):
+            if not (np.isfinite(a[i, c]) and np.isfinite(b[i, c])):
+                return False
+    return True
+
+
+@njit(cache=True)
+def periodic_wrap(pos, n, x0, length, tx, ty, passes, moved):
+    """Seed eqs. (16)-(17): a particle past x0 + L moves by -xi = (-L, +Delta), one before x0 by +xi
+    (xi = (tx, ty) = (L, -Delta)); ``passes`` counts net downstream crossings, ``moved`` gets -1 / +1 / 0.
+    Returns how many moved."""
+    count = 0
+    x1 = x0 + length
+    for i in range(n):
+        x = pos[i, 0]
+        if x >= x1:
+            pos[i, 0] -= tx
+            pos[i, 1] -= ty
+            passes[i] += 1
+            moved[i] = -1
+            count += 1
+        elif x < x0:
+            pos[i, 0] += tx
+            pos[i, 1] += ty
+            passes[i] -= 1
+            moved[i] = 1
+            count += 1
+        else:
+            moved[i] = 0
+    return count
+
+
+# ---------------------------------------------------------------------------------------------
 # Operators.
 
 
@@ -214,6 +287,32 @@ def number_density(pos, images, start, nbr, img, n_rows, re, out):
             dy = pos[j, 1] + images[img[k], 1] - yi
             s += weight(np.sqrt(dx * dx + dy * dy), re)
         out[i] = s
+
+
+@njit(cache=True, parallel=True)
+def number_density_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve, re, coeff, out, div):
+    """``number_density`` and ``velocity_divergence`` (same radius, same positions) in one sweep
+    of the neighbours, for the mixed PPE source: out_i = sum w, div_i = coeff sum (u_j - u_i) . r_ij
+    w / r^2 over fluid and wall neighbours (dummies count in n only)."""
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        ui = vel[i, 0]
+        vi = vel[i, 1]
+        s = 0.0
+        d = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = dx * dx + dy * dy
+            if r2 < re * re:
+                w = weight(np.sqrt(r2), re)
+                s += w
+                if j < n_solve:
+                    d += ((vel[j, 0] - ui) * dx + (vel[j, 1] - vi) * dy) * w / max(r2, (_R_FLOOR * re) ** 2)
+        out[i] = s
+        div[i] = coeff * d
 
 
 @njit(cache=True, parallel=True)
@@ -382,6 +481,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
     (nu + nu_t,w) (|u_i| / y) C_mu^0.25 k^0.5 / (kappa y), nu_t,w the nutkWallFunction value
     (``e_log``, ``y_plus_lam``) - OpenFOAM's epsilonWallFunction replaces G so in wall cells -
     instead of nu_t 2 S:S."""
+    r_far2 = max(re_nd, re) ** 2
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -405,8 +505,11 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
             r2 = dx * dx + dy * dy
             if j >= n_fluid and r2 < dmin2:
                 dmin2 = r2
+            if r2 >= r_far2:
+                continue
+            r = np.sqrt(r2)  # once for both radii (weight floors it)
             if r2 < re_nd * re_nd and (gradient_mode != STRAIN_CORRECTED_FLUID or j < n_fluid):
-                f = weight(np.sqrt(max(r2, (_R_FLOOR * re_nd) ** 2)), re_nd) / max(r2, (_R_FLOOR * re_nd) ** 2)
+                f = weight(r, re_nd) / max(r2, (_R_FLOOR * re_nd) ** 2)
                 dux = vel[j, 0] - vel[i, 0]
                 duy = vel[j, 1] - vel[i, 1]
                 gxx += f * dux * dx
@@ -418,7 +521,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
                     mxy += f * dx * dy
                     myy += f * dy * dy
             if j < n_fluid and r2 < re * re:
-                w = weight(np.sqrt(r2), re)
+                w = weight(r, re)
                 nut_ij = 0.5 * (nut_i + nu_t[j])
                 dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                 de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
@@ -609,12 +712,17 @@ def dot(a, b):
 
 @njit(cache=True)
 def relative_residual(indptr, indices, data, b, x):
-    """||b - A x|| / ||b|| (1 where ||b|| = 0 and x != 0, 0 where both vanish)."""
-    ax = np.empty_like(b)
-    csr_matvec(indptr, indices, data, x, ax)
-    r = b - ax
-    nb = np.sqrt(dot(b, b))
-    nr = np.sqrt(dot(r, r))
+    """||b - A x|| / ||b|| (1 where ||b|| = 0 and x != 0, 0 where both vanish), in one sweep."""
+    nb2 = 0.0
+    nr2 = 0.0
+    for row in prange(b.shape[0]):
+        s = b[row]
+        for q in range(indptr[row], indptr[row + 1]):
+            s -= data[q] * x[indices[q]]
+        nr2 += s * s
+        nb2 += b[row] * b[row]
+    nb = np.sqrt(nb2)
+    nr = np.sqrt(nr2)
     if nb == 0.0:
         return 0.0 if nr == 0.0 else 1.0
     return nr / nb
@@ -999,6 +1107,59 @@ def lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, b, wo
         x[i] = work[perm_c[i]]
 
 
+@njit(cache=True)
+def coarse_matrix(indptr, indices, data, agg, n_agg):
+    """A_c = P^T A P in CSR (sorted columns) for the piecewise-constant aggregation P (row i in
+    aggregate agg[i], -1: in none): (A_c)_IJ = sum of a_ij over i in I, j in J.  O(nnz) with a
+    dense marker per coarse row; A_c is symmetric when A is, so the arrays also read as its CSC."""
+    n = indptr.shape[0] - 1
+    count = np.zeros(n_agg + 1, np.int64)
+    for i in range(n):
+        if agg[i] >= 0:
+            count[agg[i] + 1] += 1
+    first = np.cumsum(count)
+    members = np.empty(first[-1], np.int64)
+    fill = first[:-1].copy()
+    for i in range(n):
+        if agg[i] >= 0:
+            members[fill[agg[i]]] = i
+            fill[agg[i]] += 1
+    marker = np.full(n_agg, -1, np.int64)
+    acc = np.zeros(n_agg)
+    cols = np.empty(n_agg, np.int64)
+    c_ptr = np.zeros(n_agg + 1, np.int64)
+    c_idx = np.empty(max(indptr[-1], 1), np.int64)
+    c_val = np.empty(max(indptr[-1], 1))
+    nnz = 0
+    for big in range(n_agg):
+        m = 0
+        for t in range(first[big], first[big + 1]):
+            i = members[t]
+            for q in range(indptr[i], indptr[i + 1]):
+                col = agg[indices[q]]
+                if col < 0:
+                    continue
+                if marker[col] != big:
+                    marker[col] = big
+                    acc[col] = 0.0
+                    cols[m] = col
+                    m += 1
+                acc[col] += data[q]
+        for t in range(1, m):  # insertion sort: a coarse row has ~10 columns
+            v = cols[t]
+            u = t - 1
+            while u >= 0 and cols[u] > v:
+                cols[u + 1] = cols[u]
+                u -= 1
+            cols[u + 1] = v
+        for t in range(m):
+            c_idx[nnz] = cols[t]
+            c_val[nnz] = acc[cols[t]]
+            nnz += 1
+        c_ptr[big + 1] = nnz
+    return c_ptr, c_idx[:nnz].copy(), c_val[:nnz].copy()
+
+
 @njit(cache=True, parallel=True)
 def _smooth(indptr, indices, data, r, z, inv_diag, omega, first):
     """One damped-Jacobi sweep on A z = r in place: z += omega D^-1 (r - A z) (z = 0 when ``first``)."""
@@ -1094,12 +1255,19 @@ def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_id
         if pap <= 0.0:
             break
         alpha = rz / pap
-        rr = _cg_step(x, r, p, ap, alpha)
-        if omega == 0.0:
+        if omega == 0.0 and n < SERIAL_VECTOR_ROWS:
+            # Small system: the vector sweeps run on one thread, the update and the coarse
+            # residual fused (a parallel region costs more than such a sweep).
+            rr = _cg_step_coarse_residual(x, r, p, ap, alpha, agg, rc)
+            rz_new = _additive_finish_serial(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr,
+                                             u_idx, u_val, perm_r, perm_c, z)
+        elif omega == 0.0:
+            rr = _cg_step(x, r, p, ap, alpha)
             # The additive cycle fused: coarse residual, coarse solve, then z and r.z in one sweep.
             rz_new = _additive_precondition_dot(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr,
                                                 u_idx, u_val, perm_r, perm_c, z)
         else:
+            rr = _cg_step(x, r, p, ap, alpha)
             _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr,
                                     l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
             rz_new = dot(r, z)
@@ -1143,6 +1311,48 @@ def _additive_precondition_dot(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_v
     return s
 
 
+SERIAL_VECTOR_ROWS = 16384
+"""Below this many rows the CG vector sweeps (axpy, dot, coarse scatter) run on one thread: at the
+plunging pool's 1212 rows the parallel ones cost 10 us more per iteration than the sweeps
+themselves (measured on 2 cores; the matrix product stays parallel, it halves there)."""
+
+
+@njit(cache=True)
+def _cg_step_coarse_residual(x, r, p, ap, alpha, agg, rc):
+    """x += alpha p; r -= alpha Ap; rc = P^T r (the coarse residual, when rc is not empty); returns
+    r.r.  One sequential sweep (``SERIAL_VECTOR_ROWS``)."""
+    coarse = rc.shape[0] > 0
+    if coarse:
+        rc[:] = 0.0
+    rr = 0.0
+    for i in range(x.shape[0]):
+        x[i] += alpha * p[i]
+        ri = r[i] - alpha * ap[i]
+        r[i] = ri
+        rr += ri * ri
+        if coarse and agg[i] >= 0:
+            rc[agg[i]] += ri
+    return rr
+
+
+@njit(cache=True)
+def _additive_finish_serial(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
+                            perm_r, perm_c, z):
+    """The rest of ``_additive_precondition_dot`` once rc = P^T r is formed: the coarse solve, then
+    z = D^-1 r + P zc and r.z, on one thread."""
+    coarse = rc.shape[0] > 0
+    if coarse:
+        lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+    s = 0.0
+    for i in range(r.shape[0]):
+        zi = inv_diag[i] * r[i]
+        if coarse and agg[i] >= 0:
+            zi += zc[agg[i]]
+        z[i] = zi
+        s += r[i] * zi
+    return s
+
+
 @njit(cache=True, parallel=True)
 def _cg_step(x, r, p, ap, alpha):
     """x += alpha p; r -= alpha Ap; returns r.r."""
@@ -1153,6 +1363,21 @@ def _cg_step(x, r, p, ap, alpha):
         r[i] = ri
         rr += ri * ri
     return rr
+
+
+@njit(cache=True, parallel=True)
+def ppe_rows(indptr, indices, data, agg, inv_diag, unknown, agg_now):
+    """Per row of the assembled PPE: 1/diagonal, whether it is an unknown (identity rows, off the
+    system, hold a lone 1), and its aggregate (-1 once off the system), in one sweep."""
+    for row in prange(indptr.shape[0] - 1):
+        d = 0.0
+        for q in range(indptr[row], indptr[row + 1]):
+            if indices[q] == row:
+                d += data[q]
+        inv_diag[row] = 1.0 / d
+        u = (indptr[row + 1] - indptr[row] > 1) or d != 1.0
+        unknown[row] = u
+        agg_now[row] = agg[row] if u and row < agg.shape[0] else -1
 
 
 @njit(cache=True, parallel=True)

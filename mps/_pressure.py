@@ -152,6 +152,9 @@ if pyamg is not None:
             return self.record(it, fresh)
 
 
+_NO_AGGREGATES = np.zeros(0, np.int64)
+
+
 @register("pcg_two_level")
 class TwoLevelCG(ReusedSetup):
     """CG with the additive two-level preconditioner M^-1 = D^-1 + P A_c^-1 P^T.
@@ -178,10 +181,11 @@ class TwoLevelCG(ReusedSetup):
         agg[unknown] = inverse
         self.agg, self.n_agg = agg, int(inverse.max()) + 1 if len(inverse) else 0
         if self.n_agg:
-            rows = np.nonzero(unknown)[0]
-            pmat = sp.csr_matrix((np.ones(len(rows)), (rows, agg[unknown])), shape=(a.shape[0], self.n_agg))
+            # A_c = P^T A P (symmetric: its CSR arrays are its CSC ones).
+            c_ptr, c_idx, c_val = K.coarse_matrix(a.indptr, a.indices, a.data, agg, self.n_agg)
+            a_c = sp.csc_matrix((c_val, c_idx, c_ptr), shape=(self.n_agg, self.n_agg))
             # SPD: symmetric ordering, no pivoting (far less fill than the default COLAMD).
-            lu = spla.splu((pmat.T @ a @ pmat).tocsc(), permc_spec="MMD_AT_PLUS_A",
+            lu = spla.splu(a_c, permc_spec="MMD_AT_PLUS_A",
                            diag_pivot_thresh=0.0, options={"SymmetricMode": True})
             lo, up = lu.L.tocsc(), lu.U.tocsc()
             lo.sort_indices()
@@ -200,13 +204,14 @@ class TwoLevelCG(ReusedSetup):
         n = len(b)
         if n == 0:
             return 0
-        diag = K.csr_diagonal(indptr, indices, data)
-        unknown = (np.diff(indptr) > 1) | (diag != 1.0)  # identity rows (off the system) hold only 1
+        inv_diag, unknown, agg = np.empty(n), np.empty(n, np.bool_), np.empty(n, np.int64)
         fresh = self.needs_setup(n)
+        # Identity rows (off the system) hold only 1; rows gone off the system leave the coarse space.
+        K.ppe_rows(indptr, indices, data, self.agg if not fresh else _NO_AGGREGATES, inv_diag, unknown, agg)
         if fresh:
             self._setup(_matrix(indptr, indices, data), pos, d0, unknown)
-        agg = np.where(unknown, self.agg, -1)  # rows gone off the system leave the coarse space
-        it = K.pcg_two_level(indptr, indices, data, b, x, 1.0 / diag, agg, self.n_agg, *self.factors,
+            agg = np.where(unknown, self.agg, -1)
+        it = K.pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, self.n_agg, *self.factors,
                              self.omega, rtol, max_iterations)
         return self.record(it, fresh)
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 import sys
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,6 +57,28 @@ class Constants:
         return cls(d0, rn * d0, rl * d0, n0_nd, n0_lap, lam * d0 * d0, count0)
 
 
+class _StageTimer:
+    """``with sim._timed(name):`` adds the block's wall time and one call to sim.timers[name]
+    (a plain class: a generator context manager costs microseconds, ~11 times a step)."""
+
+    __slots__ = ("sim", "name", "t0")
+
+    def __init__(self, sim: "Simulation", name: str):
+        self.sim, self.name, self.t0 = sim, name, 0.0
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc):
+        timers = self.sim.timers
+        rec = timers.get(self.name)
+        if rec is None:
+            rec = timers[self.name] = [0.0, 0]
+        rec[0] += time.perf_counter() - self.t0
+        rec[1] += 1
+        return False
+
+
 class Simulation:
     """A scene's particles advanced step by step; ``run`` loops to the scene's end time."""
 
@@ -94,6 +115,7 @@ class Simulation:
             closure.fold_viscosity(viscosity.nu)  # one stress sweep for nu + nu_t
             self.accelerations.remove(viscosity)
         self.boundaries = [e for e in self.effects if e.stage == "boundary"]
+        self._accelerations_need_neighbours = any(getattr(e, "needs_neighbours", False) for e in self.accelerations)
         self._dt_limited = [e for e in self.effects if hasattr(e, "dt_limit")]
         self._stateful = [e for e in self.effects if hasattr(e, "state")]
         self.step_dt = 0.0
@@ -120,6 +142,7 @@ class Simulation:
         self.grad_coeff = self.consts.dim / self.consts.n0_nd
         self.scene_diagnostics = SCENE_DIAGNOSTICS[scene.scene.diagnostics]
         self.timers: dict[str, list[float]] = {}
+        self._stage_timers: dict[str, _StageTimer] = {}
         self.ppe = {"solves": 0, "iterations": 0, "max_iterations": 0, "max_residual": 0.0, "failures": 0}
         self._ppe_since_output = [0, 0]  # iterations, solves
         self.rows: list[dict] = []
@@ -169,13 +192,11 @@ class Simulation:
             lines.append("boundary: " + b.describe())
         return lines
 
-    @contextmanager
-    def _timed(self, name: str):
-        t0 = time.perf_counter()
-        yield
-        rec = self.timers.setdefault(name, [0.0, 0])
-        rec[0] += time.perf_counter() - t0
-        rec[1] += 1
+    def _timed(self, name: str) -> "_StageTimer":
+        timer = self._stage_timers.get(name)
+        if timer is None:
+            timer = self._stage_timers[name] = _StageTimer(self, name)
+        return timer
 
     def escaped_mask(self) -> np.ndarray:
         """Fluid particles outside the tank interior and not inside a solid (gone over a wall)."""
@@ -187,8 +208,7 @@ class Simulation:
     def nominal_dt(self) -> float:
         """Seed eq. (14): dt = min(alpha_dt d0 / v_max, dt_max)."""
         num = self.scene.numerics
-        v = self.vel[: self.n_fluid]
-        vmax = math.sqrt(float((v * v).sum(axis=1).max())) if self.n_fluid else 0.0
+        vmax = math.sqrt(K.max_speed2(self.vel, self.n_fluid))
         dt = num.dt_max if vmax == 0.0 else min(num.courant * self.d0 / vmax, num.dt_max)
         for eff in self._dt_limited:  # e.g. the explicit diffusion of a k-epsilon eddy viscosity
             dt = min(dt, eff.dt_limit())
@@ -204,7 +224,7 @@ class Simulation:
 
     def predict(self, dt: float) -> None:
         nf = self.n_fluid
-        if any(getattr(e, "needs_neighbours", False) for e in self.accelerations):
+        if self._accelerations_need_neighbours:
             self._update_neighbours()
         self.step_dt = dt
         with self._timed("predict"):
@@ -212,8 +232,7 @@ class Simulation:
             for eff in self.accelerations:
                 with self._timed(f"effect.{eff.name}"):
                     eff.accelerate(self, acc)
-            self.vel[:nf] += dt * acc
-            self.pos[:nf] += dt * self.vel[:nf]
+            K.advance(self.pos, self.vel, acc, dt, nf)
             self._wrap()
         col = self.scene.numerics.collision
         if col is not None:
@@ -228,7 +247,14 @@ class Simulation:
         self._update_neighbours()
         with self._timed("detect_surface"):
             num = self.scene.numerics
-            K.number_density(self.pos, *self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
+            if num.source == "mixed":  # the source's velocity divergence in the same neighbour sweep
+                self._divergence = np.empty(self.n_solve)
+                K.number_density_divergence(
+                    self.pos, self.vel, *self.neighbours.near_arrays, self.n_solve, self.n_solve, self.consts.re_nd,
+                    self.grad_coeff, self.n, self._divergence,
+                )
+            else:
+                K.number_density(self.pos, *self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
             K.ppe_status(
                 self.pos, *self.neighbours.arrays, self.n_fluid, self.n_solve, self.n,
                 num.beta * self.consts.n0_nd, self.consts.re_nd, self._min_count, self.consts.re_lap, self.status,
@@ -239,16 +265,10 @@ class Simulation:
         c = self.consts
         with self._timed("ppe_assembly"):
             unknown = self.status == K.UNKNOWN
-            n_unknown = int(unknown.sum())
             scale = c.lambda_lap * c.n0_lap * self.scene.fluid.density / (2 * c.dim * dt * dt)
             source = num.source_relaxation * (self.n[: self.n_solve] - c.n0_nd) / c.n0_nd
-            if num.source == "mixed":
-                div = np.empty(self.n_solve)
-                K.velocity_divergence(
-                    self.pos, self.vel, *self.neighbours.near_arrays, self.n_solve, self.n_solve, c.re_nd,
-                    self.grad_coeff, div,
-                )
-                source -= num.divergence_relaxation * dt * div
+            if num.source == "mixed":  # div u from detect_surface (positions and velocities unchanged since)
+                source -= num.divergence_relaxation * dt * self._divergence
             indptr, indices, data, b = K.assemble_ppe(
                 self.pos, *self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
                 scale * num.compressibility,
@@ -268,6 +288,7 @@ class Simulation:
         self.last_solve = res
         if not res.converged:
             st["failures"] += 1
+            n_unknown = int(unknown.sum())
             msg = (
                 f"pressure solve did not converge at step {self.steps + 1}, t = {self.t:.6g} s: "
                 f"residual {res.residual:.3g} > rtol {pr.rtol:g} after {res.iterations} iterations "
@@ -294,9 +315,7 @@ class Simulation:
                     self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
                     self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
                 )
-            du = (-dt / self.scene.fluid.density) * grad
-            self.vel[:nf] += du
-            self.pos[:nf] += dt * du
+            K.apply_pressure_correction(self.pos, self.vel, grad, -dt / self.scene.fluid.density, dt, nf)
             self._wrap()
 
     def _wrap(self) -> None:
@@ -316,7 +335,7 @@ class Simulation:
         self.t += dt
         self.steps += 1
         self._dt_last = dt
-        if not np.isfinite(self.pos[: self.n_fluid]).all() or not np.isfinite(self.vel[: self.n_fluid]).all():
+        if not K.all_finite(self.pos, self.vel, self.n_fluid):
             raise SimulationError(f"non-finite particle position or velocity at step {self.steps}, t = {self.t:.6g} s")
 
     # ---------------------------------------------------------------------------------------
