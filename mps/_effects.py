@@ -110,8 +110,9 @@ class KEpsilon(_EddyStress):
     (``openfoam_cases/closures/k_epsilon``), so the two solvers run one closure.  The isotropic
     part -(2/3) grad k is left in the pressure, as interFoam does.
 
-    State: k and epsilon per fluid particle (checkpointed).  Each predict stage advances them with
-    the velocity of the step's start (``K.k_epsilon_advance``), then applies the stress."""
+    State: k and epsilon per fluid particle (checkpointed).  Each predict stage applies the stress
+    of the step's nu_t and advances k and epsilon with the velocity of the step's start, in one
+    neighbour sweep (``K.k_epsilon_advance``)."""
 
     name = "turbulence"
     stage = "predict"
@@ -145,7 +146,6 @@ class KEpsilon(_EddyStress):
         self.strain_gradient = scene.effects.turbulence.strain_gradient or "mps"
         self.wall_production = scene.effects.turbulence.wall_production or "strain"
         self.n0_nd = consts.n0_nd
-        self._nu_t_wall = None
 
     def describe(self) -> str:
         return (f"turbulence: k-epsilon (Launder & Spalding), C_mu = {self.C_MU:g}, C1 = {self.C1:g}, "
@@ -202,26 +202,20 @@ class KEpsilon(_EddyStress):
                                self._smoothed)
             vel = self._smoothed
         k_new, eps_new = self._next
+        # One sweep: k and eps advanced, and the stress of the step's nu_t (OpenFOAM's order: the
+        # momentum takes the nut of the last turbulence correct) added to acc.
         K.k_epsilon_advance(sim.pos, vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd, self.grad_coeff,
                             self.re_lap, self.lap_coeff, self.nu, self.k, self.eps, self.nu_t,
                             self.WALL_LAYER * self.d0, 0.5 * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2,
                             self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2,
                             self._wall_dist, k_new, eps_new, _STRAIN_MODES[self.strain_gradient], self.n0_nd,
-                            self.wall_production == "wall_function", self.E_LOG, self.Y_PLUS_LAM)
+                            self.wall_production == "wall_function", self.E_LOG, self.Y_PLUS_LAM,
+                            sim.vel, self.molecular_nu, self.wall_stress == "wall_function", acc)
         self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
         np.multiply(self.k, self.k, out=self.nu_t)
         self.nu_t *= self.C_MU
         self.nu_t /= self.eps
-        nu_t_wall = self.nu_t
-        if self.wall_stress == "wall_function":
-            if self._nu_t_wall is None or len(self._nu_t_wall) != n:
-                self._nu_t_wall = np.empty(n)
-            K.wall_function_eddy_viscosity(self.k, self._wall_dist, self.nu, self.C_MU, self.KAPPA, self.E_LOG,
-                                           self.Y_PLUS_LAM, self._nu_t_wall)
-            nu_t_wall = self._nu_t_wall
-        K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve,
-                                    self.re_lap, self.lap_coeff, self.molecular_nu, self.nu_t, nu_t_wall, acc)
 
 
 _STRAIN_MODES = {"mps": K.STRAIN_MPS, "corrected": K.STRAIN_CORRECTED, "corrected_fluid": K.STRAIN_CORRECTED_FLUID}

@@ -454,7 +454,8 @@ STRAIN_MPS, STRAIN_CORRECTED, STRAIN_CORRECTED_FLUID = 0, 1, 2
 @njit(cache=True, parallel=True)
 def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd, grad_coeff, re, lap_coeff, nu, k,
                       eps, nu_t, wall_layer, wall_offset, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min,
-                      strain2, wall_dist, k_out, eps_out, gradient_mode, n0_nd, wall_production, e_log, y_plus_lam):
+                      strain2, wall_dist, k_out, eps_out, gradient_mode, n0_nd, wall_production, e_log, y_plus_lam,
+                      stress_vel, molecular_nu, wall_function_stress, acc):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
 
@@ -480,8 +481,15 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
     ``wall_production``: within ``wall_layer`` P is the wall function's,
     (nu + nu_t,w) (|u_i| / y) C_mu^0.25 k^0.5 / (kappa y), nu_t,w the nutkWallFunction value
     (``e_log``, ``y_plus_lam``) - OpenFOAM's epsilonWallFunction replaces G so in wall cells -
-    instead of nu_t 2 S:S."""
+    instead of nu_t 2 S:S.
+
+    The same sweep adds the momentum stress to ``acc`` (skipped when it has no rows): the
+    ``eddy_viscous_acceleration`` sum of ``stress_vel`` with the nu_t passed in, i.e. that of the
+    step's start, as interFoam solves its momentum with the nut of the last turbulence correct;
+    ``molecular_nu`` folded in, and wall pairs taking the wall function's nu_t,w of the k passed
+    (``wall_function_stress``) or the particle's own nu_t.  One neighbour sweep fewer a step."""
     r_far2 = max(re_nd, re) ** 2
+    stress = acc.shape[0] > 0
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -496,6 +504,10 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
         mxy = 0.0
         myy = 0.0
         dmin2 = np.inf
+        ax = 0.0
+        ay = 0.0
+        awx = 0.0
+        awy = 0.0
         for m in range(start[i], start[i + 1]):
             j = nbr[m]
             if j >= n_solve:
@@ -520,11 +532,18 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
                     mxx += f * dx * dx
                     mxy += f * dx * dy
                     myy += f * dy * dy
-            if j < n_fluid and r2 < re * re:
+            if r2 < re * re:
                 w = weight(r, re)
-                nut_ij = 0.5 * (nut_i + nu_t[j])
-                dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
-                de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
+                if j < n_fluid:
+                    nut_ij = 0.5 * (nut_i + nu_t[j])
+                    dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
+                    de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w
+                    if stress:
+                        ax += (molecular_nu + nut_ij) * (stress_vel[j, 0] - stress_vel[i, 0]) * w
+                        ay += (molecular_nu + nut_ij) * (stress_vel[j, 1] - stress_vel[i, 1]) * w
+                elif stress:  # a wall pair: its nu_t below, once the wall distance is known
+                    awx += (stress_vel[j, 0] - stress_vel[i, 0]) * w
+                    awy += (stress_vel[j, 1] - stress_vel[i, 1]) * w
         if gradient_mode != STRAIN_MPS:
             # grad u_a = C (b_a / n0), b_a = (g_ax, g_ay); written as d/n0 times C b_a / d.
             cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0_nd)
@@ -536,11 +555,15 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
         y_wall = max(np.sqrt(dmin2) - wall_offset, 0.2 * wall_offset)
         strain2[i] = s2
         wall_dist[i] = y_wall
+        if stress:
+            nut_w = _wall_function_nu_t(k[i], y_wall, nu, c_mu, kappa, e_log, y_plus_lam) if wall_function_stress \
+                else nut_i
+            acc[i, 0] += lap_coeff * (ax + (molecular_nu + nut_w) * awx)
+            acc[i, 1] += lap_coeff * (ay + (molecular_nu + nut_w) * awy)
         production = nut_i * s2
         if wall_production and y_wall < wall_layer:
             ck = c_mu ** 0.25 * np.sqrt(k[i])
-            yp = ck * y_wall / nu
-            nut_w = nu * (kappa * yp / np.log(e_log * yp) - 1.0) if yp > y_plus_lam else 0.0
+            nut_w = _wall_function_nu_t(k[i], y_wall, nu, c_mu, kappa, e_log, y_plus_lam)
             speed = np.sqrt(vel[i, 0] ** 2 + vel[i, 1] ** 2)
             production = (nu + nut_w) * (speed / y_wall) * ck / (kappa * y_wall)
         kn = (k[i] + dt * (production + lap_coeff * dk)) / (1.0 + dt * eps[i] / k[i])
@@ -559,11 +582,16 @@ def wall_function_eddy_viscosity(k, wall_dist, nu, c_mu, kappa, e_log, y_plus_la
     particle, for its wall pairs: y+ = C_mu^0.25 k^0.5 y / nu, nu_t,w = nu (kappa y+ / ln(E y+) - 1)
     above y+_lam, 0 below; y = ``wall_dist``, the distance to the wall surface."""
     for i in prange(out.shape[0]):
-        yp = c_mu ** 0.25 * np.sqrt(k[i]) * wall_dist[i] / nu
-        if yp > y_plus_lam and np.isfinite(yp):
-            out[i] = nu * (kappa * yp / np.log(e_log * yp) - 1.0)
-        else:
-            out[i] = 0.0  # viscous sublayer, or no wall within reach (then unused)
+        out[i] = _wall_function_nu_t(k[i], wall_dist[i], nu, c_mu, kappa, e_log, y_plus_lam)
+
+
+@njit(cache=True, inline="always")
+def _wall_function_nu_t(k, y, nu, c_mu, kappa, e_log, y_plus_lam):
+    """nutkWallFunction: nu (kappa y+ / ln(E y+) - 1) above y+_lam, 0 below or with no wall in reach."""
+    yp = c_mu ** 0.25 * np.sqrt(k) * y / nu
+    if yp > y_plus_lam and np.isfinite(yp):
+        return nu * (kappa * yp / np.log(e_log * yp) - 1.0)
+    return 0.0  # viscous sublayer, or no wall within reach (then unused)
 
 
 # PPE row status.

@@ -55,10 +55,17 @@ def test_viscosity_folds_into_the_closures_stress_sweep(closure):
     sim.vel[: sim.n_fluid] = rng.normal(0.0, 0.1, size=(sim.n_fluid, 2))
     sim.step_dt = 1e-3
     folded = np.zeros((sim.n_fluid, 2))
+    k_epsilon = closure == "k_epsilon"
+    if k_epsilon:  # its stress takes the nu_t of the step's start: have one (the first call sets k, eps up)
+        turb.accelerate(sim, np.zeros((sim.n_fluid, 2)))
+        nu_t, k = turb.nu_t.copy(), turb.k.copy()
     turb.accelerate(sim, folded)
-    nu_t = turb.nu_t.copy()
-    wall = getattr(turb, "_nu_t_wall", None)  # k-epsilon's wall function for the wall pairs
-    nu_t_wall = nu_t if wall is None else wall.copy()
+    if k_epsilon:  # the wall pairs take the wall function's nu_t of that k
+        nu_t_wall = np.empty(sim.n_fluid)
+        K.wall_function_eddy_viscosity(k, turb._wall_dist, turb.nu, turb.C_MU, turb.KAPPA, turb.E_LOG,
+                                       turb.Y_PLUS_LAM, nu_t_wall)
+    else:  # Smagorinsky: the nu_t of this velocity, on every pair
+        nu_t = nu_t_wall = turb.nu_t.copy()
     apart = np.zeros((sim.n_fluid, 2))
     visc = next(e for e in sim.effects if e.name == "viscosity")
     visc.accelerate(sim, apart)
@@ -169,7 +176,8 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
                             eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, 0.5 * eff.d0, dt,
                             eff.C_MU,
                             eff.C1, eff.C2, eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, strain2,
-                            wall_dist, kn, en, K.STRAIN_MPS, eff.n0_nd, False, eff.E_LOG, eff.Y_PLUS_LAM)
+                            wall_dist, kn, en, K.STRAIN_MPS, eff.n0_nd, False, eff.E_LOG, eff.Y_PLUS_LAM,
+                            sim.vel, 0.0, False, np.zeros((0, 2)))  # no stress: an empty acc
         k, eps = kn, en
     m = 1.0 / (eff.C2 - 1.0)
     tau = m * k0 / e0
@@ -325,18 +333,28 @@ def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_func
     sim.vel[: sim.n_fluid, 0] = 3.0 * sim.pos[: sim.n_fluid, 1]
     sim.vel[sim.n_fluid:] = 0.0
     sim.step_dt = 1.0e-3
+    eff.accelerate(sim, np.zeros((sim.n_fluid, 2)))  # k and eps of this shear: the next step's start
+    nu_t, k = eff.nu_t.copy(), eff.k.copy()
     acc = np.zeros((sim.n_fluid, 2))
     eff.accelerate(sim, acc)
     first_row = np.isclose(eff._wall_dist, 0.5 * sim.d0)
     assert first_row.any()
-    if expect_wall_function:
-        near = np.isfinite(eff._wall_dist)  # the others have no wall pair: 0
-        yp = eff.C_MU**0.25 * np.sqrt(eff.k[near]) * eff._wall_dist[near] / eff.nu
-        expected = np.where(yp > eff.Y_PLUS_LAM, eff.nu * (eff.KAPPA * yp / np.log(eff.E_LOG * yp) - 1.0), 0.0)
-        assert np.allclose(eff._nu_t_wall[near], expected, rtol=1e-12, atol=0.0)
-        assert (eff._nu_t_wall[~near] == 0.0).all() and (eff._nu_t_wall[first_row] < eff.nu_t[first_row]).all()
-    else:
-        assert eff._nu_t_wall is None
+    near = np.isfinite(eff._wall_dist)  # the others have no wall pair: 0
+    yp = eff.C_MU**0.25 * np.sqrt(k[near]) * eff._wall_dist[near] / eff.nu
+    nu_t_w = np.zeros(sim.n_fluid)
+    nu_t_w[near] = np.where(yp > eff.Y_PLUS_LAM, eff.nu * (eff.KAPPA * yp / np.log(eff.E_LOG * yp) - 1.0), 0.0)
+    assert (nu_t_w[first_row] < nu_t[first_row]).all()  # so the two choices give different stresses
+    coeff = 2 * 2 / (sim.consts.n0_lap * sim.consts.lambda_lap)
+    by_choice = {}
+    for wall_function, wall_nu_t in ((True, nu_t_w), (False, nu_t)):
+        ref = np.zeros((sim.n_fluid, 2))
+        K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve, eff.re_lap,
+                                    coeff, eff.molecular_nu, nu_t, wall_nu_t, ref)
+        by_choice[wall_function] = ref
+    scale = np.abs(by_choice[True]).max()
+    assert not np.allclose(by_choice[True], by_choice[False], rtol=1e-6, atol=1e-6 * scale)
+    # The same sums in another order: round-off only.
+    assert np.allclose(acc, by_choice[expect_wall_function], rtol=1e-10, atol=1e-10 * scale)
 
 
 @pytest.mark.parametrize("gradient_correction", [
