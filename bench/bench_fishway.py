@@ -39,7 +39,7 @@ def bench_scene(name: str, end_time: float) -> dict:
     turb = s.effects.turbulence
     return {
         "scene": name,
-        "turbulence": "laminar" if turb is None else turb.model,
+        "turbulence": "laminar" if turb is None or "mps" not in turb.solvers else turb.model,
         "gradient_correction": s.numerics.gradient_correction,
         "measured": time.strftime("%Y-%m-%d"),
         "simulated_s": sim.t,

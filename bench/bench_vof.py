@@ -36,7 +36,7 @@ def figures(case: Path) -> dict:
     turb = load_scene(case / "scene.toml").effects.turbulence
     return {
         "scene": s["scene"],
-        "turbulence": "laminar" if turb is None else turb.model,
+        "turbulence": "laminar" if turb is None or "interFoam" not in turb.solvers else turb.model,
         "dx": s["dx"],
         "cells": s["cells"],
         "np": s["np"],

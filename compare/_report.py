@@ -93,7 +93,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "mps": json.loads(_need(mps_dir / "fishway.json", "run `python -m mps analyse` on it").read_text()),
         "interFoam": json.loads(_need(vof_dir / "summary.json", "run `python -m openfoam_cases run`").read_text()),
     }
-    closure = {"mps": _closure(scene), "interFoam": _closure(vof_scene)}
+    closure = {"mps": _closure(scene, "mps"), "interFoam": _closure(vof_scene, "interFoam")}
     mps_summary = json.loads(_need(mps_dir / "summary.json", "the MPS run's summary").read_text())
     series = {"mps": _series(mps_dir / "series.csv"), "interFoam": _series(_need(vof_dir / "series.csv", "series"))}
     d0 = scene.geometry.d0
@@ -213,10 +213,10 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
     return comparison
 
 
-def _closure(scene) -> str:
+def _closure(scene, solver: str) -> str:
     t = scene.effects.turbulence
-    if t is None:
-        return "laminar"
+    if t is None or solver not in t.solvers:
+        return "laminar" if solver == "interFoam" else "none (the particle-scale dissipation, as the seed's MPS)"
     if t.model == "smagorinsky":
         return f"Smagorinsky (Cs {t.smagorinsky:g}, Delta {t.filter_width:g} d0)"
     return t.model

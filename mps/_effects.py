@@ -275,4 +275,10 @@ EFFECTS = {"gravity": Gravity, "viscosity": Viscosity, "turbulence": make_turbul
 
 def build_effects(scene, consts) -> list:
     """The effect objects of the effects a scene declares, in a fixed order."""
-    return [EFFECTS[name](scene, consts) for name in scene.effects.declared()]
+    return [EFFECTS[name](scene, consts) for name in scene.effects.declared() if runs_in_mps(scene, name)]
+
+
+def runs_in_mps(scene, name: str) -> bool:
+    """Whether a declared effect is the MPS solver's: a closure given to interFoam alone
+    (``effects.turbulence.solvers``) is not."""
+    return name != "turbulence" or "mps" in scene.effects.turbulence.solvers

@@ -89,6 +89,8 @@ class ViscosityEffect:
 
 
 TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon")
+SOLVERS = ("mps", "interFoam")
+"""The two solvers a scene's closure can be given to (``effects.turbulence.solvers``)."""
 
 
 WALL_STRESSES = ("particle", "wall_function")
@@ -135,6 +137,11 @@ class TurbulenceEffect:
     place of d/n0, exact for linear fields on any support; 'corrected_fluid': that over the fluid
     neighbours only, leaving the wall's zero velocity out (a cell-centred gradient leaves it out of
     every cell but the wall-adjacent one, whose production the wall function replaces)."""
+    solvers: tuple[str, ...] = ("mps", "interFoam")
+    """Which solvers run the closure.  ("interFoam",): the interFoam reference only, and MPS runs
+    without one, as the seed's MPS did: its particle-scale dissipation (the pressure correction's
+    shear stress, README "Fishway") then stands for the sub-particle-scale stress.  A solver left
+    out computes nothing of it (no object, no array, no kernel call)."""
     wall_production: str | None = None
     """MPS k-epsilon only (unset: 'strain'): the production of k in the wall layer (the first row).
     'strain': nu_t 2 S:S as everywhere; 'wall_function': the log law's,
@@ -519,6 +526,10 @@ def check_scene(s: Scene) -> None:
     tu = s.effects.turbulence
     if tu is not None and tu.model not in TURBULENCE_MODELS:
         raise SceneError(f"effects.turbulence.model: {tu.model!r} is not one of {', '.join(TURBULENCE_MODELS)}")
+    if tu is not None and (not tu.solvers or any(v not in SOLVERS for v in tu.solvers)
+                           or len(set(tu.solvers)) != len(tu.solvers)):
+        raise SceneError(f"effects.turbulence.solvers: must name one or both of {', '.join(SOLVERS)}, got "
+                         f"{list(tu.solvers)}")
     if tu is not None and not 0.0 < tu.smagorinsky <= 1.0:
         raise SceneError(f"effects.turbulence.smagorinsky: must be in (0, 1], got {tu.smagorinsky}")
     if tu is not None and not tu.filter_width > 0:

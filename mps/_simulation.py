@@ -190,6 +190,11 @@ class Simulation:
         ]
         for b in self.boundaries:
             lines.append("boundary: " + b.describe())
+        turb = self.scene.effects.turbulence
+        if turb is not None and "mps" not in turb.solvers:
+            lines.append(f"turbulence: no closure in MPS (the scene's {turb.model} is the "
+                         f"{' and '.join(turb.solvers)} reference's; MPS's particle-scale dissipation stands for it, "
+                         "as in the seed)")
         return lines
 
     def _timed(self, name: str) -> "_StageTimer":

@@ -164,9 +164,10 @@ def test_short_comparison_writes_the_report(compared):
     assert saved["metrics"]["Qt_in_seed_regime_mps"]["seed_regime"] == "plunging"
     assert "<table>" in (root / "report.html").read_text()
     assert set(saved["wall_time"]) == {"mps_s", "interFoam_s", "comparison_s"}
-    # The scene declares k-epsilon, and both solvers run it.
-    assert saved["turbulence_closure"] == {"mps": "k_epsilon", "interFoam": "k_epsilon"}
-    assert "Turbulence: MPS k_epsilon, interFoam k_epsilon." in (root / "report.md").read_text()
+    # The scene declares k-epsilon for the interFoam reference only; MPS runs as the seed's, without one.
+    mps_closure = "none (the particle-scale dissipation, as the seed's MPS)"
+    assert saved["turbulence_closure"] == {"mps": mps_closure, "interFoam": "k_epsilon"}
+    assert f"Turbulence: MPS {mps_closure}, interFoam k_epsilon (different closures" in (root / "report.md").read_text()
 
 
 @needs_foam

@@ -10,7 +10,7 @@ import pytest
 from mps import EFFECTS, Simulation
 from mps import _kernels as K
 from mps._effects import TURBULENCE_CLOSURES
-from mps._scene import STRAIN_GRADIENTS, Effects
+from mps._scene import STRAIN_GRADIENTS, Effects, SceneError
 
 from .conftest import ROOT, scene
 
@@ -248,9 +248,10 @@ def test_k_epsilon_wall_production_is_the_wall_functions():
 
 
 def _still_pool_k(*over) -> float:
-    """Mean k (m^2/s^2) after 2 s in the plunging pool filled below its crest (no flow at all)."""
+    """Mean k (m^2/s^2) after 2 s in the plunging pool filled below its crest (no flow at all), with
+    the scene's k-epsilon closure given to MPS too."""
     s = scene("plunging", "fishway.fill_depth=0.10", "run.end_time=2.0", "run.output_interval=1.0",
-              "run.frames=false", *over)
+              "run.frames=false", 'effects.turbulence.solvers=["mps", "interFoam"]', *over)
     sim = Simulation(s)
     sim.run()
     return float(next(e for e in sim.effects if e.name == "turbulence").k.mean())
@@ -265,6 +266,33 @@ def test_strain_filter_keeps_particle_noise_from_producing_k():
     filtered = _still_pool_k("effects.turbulence.strain_filter=3.1")
     assert raw > 5 * 1.0e-4
     assert filtered < 0.3 * raw
+
+
+@pytest.mark.parametrize("solvers", [["interFoam"], ["mps", "interFoam"], ["mps"]])
+def test_a_closure_runs_only_in_the_solvers_the_scene_gives_it(solvers, tmp_path):
+    """effects.turbulence.solvers: MPS builds the closure (and calls its kernel) only when named;
+    the interFoam case gets its RAS model only when named, and is laminar otherwise."""
+    from openfoam_cases import build_case
+    from foamlib import FoamFile
+
+    sets = ("geometry.d0=0.02", "run.frames=false", f"effects.turbulence.solvers={solvers!r}".replace("'", '"'))
+    s = scene("plunging", *sets)
+    sim = Simulation(s)
+    has = any(e.name == "turbulence" for e in sim.effects)
+    assert has == ("mps" in solvers)
+    sim.step(sim.nominal_dt())
+    assert ("effect.turbulence" in sim.timers) == ("mps" in solvers)
+    assert any(line.startswith("turbulence: no closure in MPS") for line in sim.plan()) == ("mps" not in solvers)
+    case = tmp_path / "case"
+    build_case(ROOT / "scenes" / "plunging.toml", 0.01, case, overrides=sets)
+    tp = FoamFile(case / "constant" / "turbulenceProperties")
+    assert tp["simulationType"] == ("RAS" if "interFoam" in solvers else "laminar")
+
+
+def test_turbulence_solvers_must_be_known():
+    for bad in ('[]', '["mps", "mps"]', '["fluent"]'):
+        with pytest.raises(SceneError, match="effects.turbulence.solvers"):
+            scene("plunging", f"effects.turbulence.solvers={bad}")
 
 
 def test_k_epsilon_eddy_viscosity_limits_the_time_step():
