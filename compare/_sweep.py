@@ -127,6 +127,10 @@ def scene_changed(case: Case, folder: Path) -> bool:
         tree = scene_file_tree(scene)
         if case.solver == "interFoam":
             tree.pop("numerics", None)  # MPS's numerics: the interFoam case is generated without them
+            turb = tree.get("effects", {}).get("turbulence")
+            # The closure as the case runs it: none if it is MPS's alone; who else runs it is not its.
+            if isinstance(turb, dict) and "interFoam" not in turb.pop("solvers", ("interFoam",)):
+                tree["effects"].pop("turbulence")
         return dump_toml(tree)
 
     try:

@@ -291,9 +291,10 @@ def number_density(pos, images, start, nbr, img, n_rows, re, out):
 
 @njit(cache=True, parallel=True)
 def number_density_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve, re, coeff, out, div):
-    """``number_density`` and ``velocity_divergence`` (same radius, same positions) in one sweep
-    of the neighbours, for the mixed PPE source: out_i = sum w, div_i = coeff sum (u_j - u_i) . r_ij
-    w / r^2 over fluid and wall neighbours (dummies count in n only)."""
+    """``number_density`` and the velocity divergence (same radius, same positions) in one sweep
+    of the neighbours, for the mixed PPE source: out_i = sum w (seed eq. (5)) and
+    <div u>_i = coeff sum (u_j - u_i) . r_ij w / r^2 (coeff = d/n0) over fluid and wall neighbours
+    (walls at rest; dummies count in n only)."""
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -699,26 +700,6 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
             indices[indptr[i] + c] = slot_idx[q0 + c]
             data[indptr[i] + c] = slot_val[q0 + c]
     return indptr, indices, data, b
-
-
-@njit(cache=True, parallel=True)
-def velocity_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve, re, coeff, out):
-    """<div u>_i = (d/n0) sum (u_j - u_i) . r_ij w / r^2 over fluid and wall neighbours (walls at rest)."""
-    for i in prange(n_rows):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if j >= n_solve:
-                continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 < re * re:
-                du = (vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy
-                s += du * weight(np.sqrt(r2), re) / max(r2, (_R_FLOOR * re) ** 2)
-        out[i] = coeff * s
 
 
 @njit(cache=True, parallel=True)
@@ -1406,15 +1387,3 @@ def ppe_rows(indptr, indices, data, agg, inv_diag, unknown, agg_now):
         u = (indptr[row + 1] - indptr[row] > 1) or d != 1.0
         unknown[row] = u
         agg_now[row] = agg[row] if u and row < agg.shape[0] else -1
-
-
-@njit(cache=True, parallel=True)
-def csr_diagonal(indptr, indices, data):
-    """The diagonal of a CSR matrix (0 where a row stores none)."""
-    n = indptr.shape[0] - 1
-    d = np.zeros(n)
-    for row in prange(n):
-        for q in range(indptr[row], indptr[row + 1]):
-            if indices[q] == row:
-                d[row] += data[q]
-    return d

@@ -124,10 +124,13 @@ def test_an_interfoam_case_of_an_older_generator_is_stale(tmp_path, recorded, st
 @pytest.mark.parametrize(("edit", "stale"), [
     (("gradient_correction = true", "gradient_correction = false"), False),  # MPS's alone
     (("density = 1000.0", "density = 998.0"), True),
+    (('solvers = ["interFoam"]', 'solvers = ["mps", "interFoam"]'), False),  # interFoam ran the same closure
+    (('solvers = ["interFoam"]', 'solvers = ["mps"]'), True),  # it ran laminar then
 ])
 def test_an_interfoam_case_is_stale_only_by_what_it_solves(tmp_path, edit, stale):
-    """An interFoam case whose recorded scene differs from today's in MPS's numerics alone is
-    still today's case; a change in what it solves (here the water's density) makes it stale."""
+    """An interFoam case whose recorded scene differs from today's in MPS's numerics alone, or in
+    whether MPS runs the closure too, is still today's case; a change in what it solves (the
+    water's density, or a closure it did not run) makes it stale."""
     from mps._scene import dump_toml, load_scene, scene_file_tree
     from openfoam_cases._case import CASE_FORMAT
 
