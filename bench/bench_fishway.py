@@ -36,10 +36,10 @@ def bench_scene(name: str, end_time: float) -> dict:
     summary = sim.run()
     wall = time.perf_counter() - t0
     target = TARGET_S[name] * end_time / 24.0
-    turb = s.effects.turbulence
+    turb = s.effects.turbulence_for("mps")
     return {
         "scene": name,
-        "turbulence": "laminar" if turb is None or "mps" not in turb.solvers else turb.model,
+        "turbulence": "laminar" if turb is None else turb.model,
         "gradient_correction": s.numerics.gradient_correction,
         "measured": time.strftime("%Y-%m-%d"),
         "simulated_s": sim.t,

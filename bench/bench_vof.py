@@ -33,10 +33,10 @@ def figures(case: Path) -> dict:
 
     s = json.loads((case / "summary.json").read_text())
     per_s = s["wall_time_s"] / s["t"]
-    turb = load_scene(case / "scene.toml").effects.turbulence
+    turb = load_scene(case / "scene.toml").effects.turbulence_for("interFoam")
     return {
         "scene": s["scene"],
-        "turbulence": "laminar" if turb is None or "interFoam" not in turb.solvers else turb.model,
+        "turbulence": "laminar" if turb is None else turb.model,
         "dx": s["dx"],
         "cells": s["cells"],
         "np": s["np"],

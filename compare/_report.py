@@ -214,8 +214,8 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
 
 
 def _closure(scene, solver: str) -> str:
-    t = scene.effects.turbulence
-    if t is None or solver not in t.solvers:
+    t = scene.effects.turbulence_for(solver)
+    if t is None:
         return "laminar" if solver == "interFoam" else "none (the particle-scale dissipation, as the seed's MPS)"
     if t.model == "smagorinsky":
         return f"Smagorinsky (Cs {t.smagorinsky:g}, Delta {t.filter_width:g} d0)"

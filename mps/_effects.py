@@ -281,4 +281,4 @@ def build_effects(scene, consts) -> list:
 def runs_in_mps(scene, name: str) -> bool:
     """Whether a declared effect is the MPS solver's: a closure given to interFoam alone
     (``effects.turbulence.solvers``) is not."""
-    return name != "turbulence" or "mps" in scene.effects.turbulence.solvers
+    return name != "turbulence" or scene.effects.turbulence_for("mps") is not None

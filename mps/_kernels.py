@@ -227,10 +227,9 @@ def max_speed2(vel, n):
     m = 0.0
     for i in range(n):
         s = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]
-        if s > m or s != s:
-            m = s
-            if s != s:
-                return s
+        if s != s:
+            return s
+        m = max(m, s)
     return m
 
 

@@ -171,6 +171,12 @@ class Effects:
     def declared(self) -> list[str]:
         return [f.name for f in dataclasses.fields(self) if getattr(self, f.name) is not None]
 
+    def turbulence_for(self, solver: str) -> "TurbulenceEffect | None":
+        """The closure ``solver`` ('mps' or 'interFoam') runs: the declared one if its ``solvers``
+        name it, else None (that solver runs without one)."""
+        t = self.turbulence
+        return t if t is not None and solver in t.solvers else None
+
 
 @dataclass(frozen=True)
 class Pressure:

@@ -191,7 +191,7 @@ class Simulation:
         for b in self.boundaries:
             lines.append("boundary: " + b.describe())
         turb = self.scene.effects.turbulence
-        if turb is not None and "mps" not in turb.solvers:
+        if turb is not None and self.scene.effects.turbulence_for("mps") is None:
             lines.append(f"turbulence: no closure in MPS (the scene's {turb.model} is the "
                          f"{' and '.join(turb.solvers)} reference's; MPS's particle-scale dissipation stands for it, "
                          "as in the seed)")

@@ -149,9 +149,7 @@ def slope_forces(case: Path, g_par: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 def write_turbulence(case: Path, scene: Scene, dx: float) -> None:
     """The scene's turbulence effect as an interFoam closure (turbulenceProperties, its fields,
     schemes and solvers); a scene without one stays laminar (the template's setting)."""
-    turb = scene.effects.turbulence
-    if turb is not None and "interFoam" not in turb.solvers:
-        turb = None  # the closure is MPS's alone: the reference stays laminar
+    turb = scene.effects.turbulence_for("interFoam")  # None: MPS's alone, the reference stays laminar
     if turb is not None and turb.model == "smagorinsky":
         _write_smagorinsky(case, turb, scene.geometry.d0, dx)
     elif turb is not None and turb.model in RAS_MODELS:

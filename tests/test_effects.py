@@ -272,8 +272,9 @@ def test_strain_filter_keeps_particle_noise_from_producing_k():
 def test_a_closure_runs_only_in_the_solvers_the_scene_gives_it(solvers, tmp_path):
     """effects.turbulence.solvers: MPS builds the closure (and calls its kernel) only when named;
     the interFoam case gets its RAS model only when named, and is laminar otherwise."""
-    from openfoam_cases import build_case
     from foamlib import FoamFile
+
+    from openfoam_cases import build_case
 
     sets = ("geometry.d0=0.02", "run.frames=false", f"effects.turbulence.solvers={solvers!r}".replace("'", '"'))
     s = scene("plunging", *sets)
