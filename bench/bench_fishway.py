@@ -51,6 +51,7 @@ def bench_scene(name: str, end_time: float) -> dict:
         "solved_particles": sim.n_solve,
         "particle_steps_per_second": sim.n_solve * sim.steps / wall,
         "ms_per_step": 1e3 * wall / sim.steps,
+        "ppe_rtol": s.numerics.pressure.rtol,
         "ppe_mean_iterations": summary["ppe"]["mean_iterations"],
         "time_shares": summary["time_shares"],
         "status": summary["status"],

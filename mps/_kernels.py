@@ -322,9 +322,12 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
     ``coeff`` = 2 d nu / (n0 lambda) with n0, lambda of the Laplacian radius.  Neighbours are fluid
     and wall particles (wall velocity zero: approximate no-slip); dummies hold no velocity.
     """
+    re2 = re * re
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
+        ui = vel[i, 0]
+        vi = vel[i, 1]
         ax = 0.0
         ay = 0.0
         for k in range(start[i], start[i + 1]):
@@ -333,10 +336,11 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
                 continue
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            w = weight(np.sqrt(dx * dx + dy * dy), re)
-            if w > 0.0:
-                ax += (vel[j, 0] - vel[i, 0]) * w
-                ay += (vel[j, 1] - vel[i, 1]) * w
+            r2 = dx * dx + dy * dy
+            if r2 < re2:  # the list's skin pairs: no sqrt for them
+                w = weight(np.sqrt(r2), re)
+                ax += (vel[j, 0] - ui) * w
+                ay += (vel[j, 1] - vi) * w
         acc[i, 0] += coeff * ax
         acc[i, 1] += coeff * ay
 

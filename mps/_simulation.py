@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _kernels as K
 from ._diagnostics import SCENE_DIAGNOSTICS, common
-from ._effects import build_effects
+from ._effects import build_effects, runs_in_mps
 from ._geometry import build_particles, inside_solid
 from ._neighbours import NeighbourList
 from ._output import RunDirectory
@@ -405,7 +405,9 @@ class Simulation:
             "scene": self.scene.name,
             "status": status,
             "plan": self.plan(),
-            "effects": self.scene.effects.declared(),
+            # What MPS ran, and what the scene declares (a closure may be interFoam's alone).
+            "effects": [n for n in self.scene.effects.declared() if runs_in_mps(self.scene, n)],
+            "effects_declared": self.scene.effects.declared(),
             "initial_state": self.initial_origin or "scene",
             "particles": {
                 "fluid": self.n_fluid,

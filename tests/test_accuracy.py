@@ -60,7 +60,15 @@ def test_every_fishway_level_is_one_its_scene_accepts():
         if c.group not in ("plunging", "streaming"):
             continue
         if c.solver == "mps":
-            assert load_scene(ROOT / c.scene, _mps_sets(c)).geometry.d0 == c.resolution
+            s = load_scene(ROOT / c.scene, _mps_sets(c))
+            assert s.geometry.d0 == c.resolution
+            # The weir and the fill on whole lattice rows too: the scene accepts others (the particle
+            # lattice rounds them), but a level would then hold another pool, and the streaming
+            # pool's Qt moves 1.7x per centimetre of head (scenes/streaming.toml).
+            fw = s.fishway
+            for length in (fw.weir_height, fw.fill_depth, fw.weir_thickness, fw.pool_length):
+                rows = length / c.resolution
+                assert abs(rows - round(rows)) < 1e-6, (c.label, length)
         else:
             PoolMesh.of(load_scene(ROOT / c.scene, list(c.sets)).fishway, c.resolution)
 

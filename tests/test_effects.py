@@ -284,6 +284,9 @@ def test_a_closure_runs_only_in_the_solvers_the_scene_gives_it(solvers, tmp_path
     sim.step(sim.nominal_dt())
     assert ("effect.turbulence" in sim.timers) == ("mps" in solvers)
     assert any(line.startswith("turbulence: no closure in MPS") for line in sim.plan()) == ("mps" not in solvers)
+    summary = sim.summary("completed")
+    assert ("turbulence" in summary["effects"]) == ("mps" in solvers)
+    assert "turbulence" in summary["effects_declared"]
     case = tmp_path / "case"
     build_case(ROOT / "scenes" / "plunging.toml", 0.01, case, overrides=sets)
     tp = FoamFile(case / "constant" / "turbulenceProperties")

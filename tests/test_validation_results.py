@@ -20,6 +20,7 @@ pytestmark = pytest.mark.validation
 
 RESULTS = Path(os.environ.get("MPS_RESULTS", "results"))
 A = 0.146  # m, column width of scenes/dam_break.toml
+SEED_QT_STREAMING = 1.48  # seed section 3: the streaming pool's Rajaratnam-Katopodis index
 
 
 @pytest.fixture(scope="module")
@@ -118,6 +119,9 @@ def test_streaming_regime():
     print(f"streaming: Qt = {fw['Qt']:.3f}, R = {fw['R']:.2f} ({fw['regime']}), quiet ratio "
           f"{fw['quiet_speed_ratio']:.3f}, surface peak at x = {fw['surface_peak_x']:.3f} m")
     assert fw["Qt"] > 0.25  # seed: 1.48
+    # Near the seed's 1.48: within a factor 2, since one particle row (1 cm) of head moves the
+    # pool's Qt by up to 1.7x (scenes/streaming.toml), so the reconstruction cannot pin it closer.
+    assert SEED_QT_STREAMING / 2 < fw["Qt"] < 2 * SEED_QT_STREAMING
     assert fw["regime"] == "streaming"
     # Seed Fig. 5: below y = 0.4 m the water is nearly still: mean time-mean speed there under a
     # tenth of the crest velocity.
@@ -164,6 +168,7 @@ def test_vof_plunging_regime():
 def test_vof_streaming_regime():
     s = _vof("streaming")
     assert s["Qt"] > 0.25  # seed: 1.48
+    assert SEED_QT_STREAMING / 2 < s["Qt"] < 2 * SEED_QT_STREAMING  # as test_streaming_regime
     assert s["regime"] == "streaming"
     assert s["quiet_speed_ratio"] < 0.1  # seed Fig. 5: y < 0.4 m nearly still
 
