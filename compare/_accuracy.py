@@ -10,7 +10,8 @@ Errors (every one measured from a run, none extrapolated):
   velocity over the crest velocity (both fields on one grid of spacing 2 x the coarser resolution,
   ``compare._grid``); and between the solvers at matched cost (each MPS run against the interFoam run
   nearest to it in wall time);
-- options: the dam break error and cost of each option value beside the default's.
+- options: the dam break error and cost of each option value beside the default's; for each fishway,
+  the MPS options at the scene's d0 against the default run of that d0 (the fishway errors above).
 
 The observed order between two resolutions h1 > h2 (errors against the finest run, e1 and e2) is
 p = log(e1 / e2) / log(h1 / h2); it is given only where the errors fall with h.
@@ -70,7 +71,20 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
             mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name], FISHWAY_VOF_DX[name], 24.0
         cases += [Case(name, "mps", path, d, t_end, sets=sets, label=f"d0 {1e3 * d:.3g} mm") for d in mps_d0]
         cases += [Case(name, "interFoam", path, d, t_end, sets=sets, label=f"dx {1e3 * d:.3g} mm") for d in vof_dx]
+        # Options of the fishway MPS run, one change each, at the scene's own d0 (the first quick
+        # level), against the resolution case of that d0.
+        d_opt = mps_d0[0] if quick else FISHWAY_OPTION_D0
+        for o in FISHWAY_OPTIONS[:1] if quick else FISHWAY_OPTIONS:
+            cases.append(Case(name, "mps", path, d_opt, t_end, sets=sets + (o,), option=o,
+                              label=f"d0 {1e3 * d_opt:.3g} mm {o}"))
     return cases
+
+
+FISHWAY_OPTION_D0 = 0.01
+"""m: the d0 of the fishway scenes, where their options are measured."""
+FISHWAY_OPTIONS = ("numerics.pressure.rtol=1e-6", "numerics.pressure.rtol=1e-4", "numerics.courant=0.2")
+"""MPS options of the fishway scenes beside their defaults: the PPE tolerance they ran at until
+2026-12-14 and one between, and twice the seed's time step."""
 
 
 FISHWAY_MPS_D0 = {
@@ -210,7 +224,7 @@ def analyse(results: list[dict]) -> dict:
     for name in sorted({r["case"]["group"] for r in ok} - {"dam_break", "options"}):
         fish[name] = {}
         for solver in ("mps", "interFoam"):
-            rs = group(name, solver)
+            rs = [r for r in group(name, solver) if not r["case"]["option"]]
             if not rs:
                 continue
             finest = rs[-1]
@@ -225,7 +239,23 @@ def analyse(results: list[dict]) -> dict:
             orders = {k: observed_orders(h, [x.get(f"{k}_vs_finest") for x in rows[:-1]])
                       for k in ("q", "surface", "velocity")}
             fish[name][solver] = {"rows": rows, "order_vs_finest": orders}
-        m, v = group(name, "mps"), group(name, "interFoam")
+        m = [r for r in group(name, "mps") if not r["case"]["option"]]
+        v = group(name, "interFoam")
+        opts = []
+        for r in (x for x in group(name, "mps") if x["case"]["option"]):
+            base = next((x for x in m if x["case"]["resolution"] == r["case"]["resolution"]), None)
+            row = {"option": r["case"]["option"], "label": r["case"]["label"], "wall_time_s": r["wall_time_s"],
+                   "q_crest": r["q_crest"], "Qt": r["Qt"], "regime": r["regime"], "R": r.get("R"),
+                   "x_impact": r.get("x_impact"), "ppe_mean_iterations": r.get("ppe_mean_iterations")}
+            if base is not None:
+                row["cost_vs_default"] = r["wall_time_s"] / base["wall_time_s"]
+                row.update({f"{k}_vs_default": x for k, x in fishway_difference(r, base).items()})
+            opts.append(row)
+        failed = [r for r in results if r.get("status") != "completed"
+                  and r.get("case", {}).get("group") == name and r.get("case", {}).get("option")]
+        opts += [{"option": r["case"]["option"], "failed": r.get("error")} for r in failed]
+        if opts:
+            fish[name]["options"] = opts
         if m and v:
             matched = []
             for r in m:
@@ -314,6 +344,20 @@ def report_markdown(an: dict, meta: dict) -> str:
                   for r in s["rows"]]
             L += ["", "Observed order against the finest run: " + "; ".join(
                 f"{k} " + ", ".join(_f(p, 2) for p in v) for k, v in s["order_vs_finest"].items() if v), ""]
+        if d.get("options"):
+            L += ["### MPS options (one change each, against the default run of the same d0)", "",
+                  "| option | wall (s) | cost / default | PPE iterations | q (m^2/s) | Qt | R | impact x (m) | "
+                  "q diff | surface diff | velocity diff | correlation |",
+                  "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+            for o in d["options"]:
+                if "failed" in o:
+                    L.append(f"| {o['option']} | failed: {o['failed']} | | | | | | | | | | |")
+                    continue
+                L.append(f"| {o['option']} | {_f(o['wall_time_s'])} | {_f(o.get('cost_vs_default'))} | "
+                         f"{_f(o.get('ppe_mean_iterations'))} | {_f(o['q_crest'])} | {_f(o['Qt'])} | {_f(o['R'], 2)} | "
+                         f"{_f(o['x_impact'], 2)} | {_f(o.get('q_vs_default'))} | {_f(o.get('surface_vs_default'))} | "
+                         f"{_f(o.get('velocity_vs_default'))} | {_f(o.get('velocity_correlation_vs_default'))} |")
+            L.append("")
         if d.get("matched_cost"):
             L += ["### Between the solvers at matched cost", "",
                   "| MPS | wall (s) | interFoam | wall (s) | q diff | surface diff | velocity diff | correlation |",

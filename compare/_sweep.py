@@ -53,7 +53,8 @@ class Case:
     sets: tuple[str, ...] = ()
     """Scene overrides (``section.key=value``) besides the resolution and the end time."""
     option: str = ""
-    """For the options group: the option's name and value, e.g. 'numerics.courant=0.2' ('' = default)."""
+    """For an option case (the dam break's 'options' group, or a fishway group's MPS options at the
+    scene's d0): the option's name and value, e.g. 'numerics.courant=0.2' ('' = default)."""
     label: str = ""
 
     @property

@@ -47,6 +47,11 @@ def test_plans_name_every_case_once_and_meet_the_issue():
     assert {c.option.split("=")[0] for c in full if c.option} >= {
         "numerics.pressure.rtol", "numerics.courant", "numerics.re_laplacian", "numerics.gradient"}
     assert len({c.id for c in plan(quick=True)}) == len(plan(quick=True))
+    # The fishway's own options, at the scene's d0, beside a resolution case of that d0.
+    fish_opts = [c for c in full if c.group == "plunging" and c.option]
+    assert {c.option for c in fish_opts} >= {"numerics.pressure.rtol=1e-6", "numerics.courant=0.2"}
+    levels = {c.resolution for c in full if c.group == "plunging" and c.solver == "mps" and not c.option}
+    assert all(c.solver == "mps" and c.resolution in levels for c in fish_opts)
 
 
 def test_every_fishway_level_is_one_its_scene_accepts():
@@ -180,6 +185,11 @@ def test_quick_sweep_end_to_end(tmp_path):
     fish = data["fishway"]["plunging"]
     assert fish["mps"]["rows"][0]["q_vs_finest"] is not None
     assert math.isfinite(fish["matched_cost"][0]["velocity"])
+    # The fishway option: measured against the default run of its d0, not counted as a level.
+    (opt,) = fish["options"]
+    assert opt["cost_vs_default"] > 0
+    assert math.isfinite(opt["q_vs_default"]) and math.isfinite(opt["velocity_vs_default"])
+    assert len(fish["mps"]["rows"]) == 2
     for f in ("report.md", "report.html", "dam_break_error_vs_time.png", "plunging_error_vs_time.png"):
         assert (out / f).exists(), f
     assert "accuracy_sweep_quick" in json.loads(bench.read_text())
