@@ -89,11 +89,13 @@ FISHWAY_OPTIONS = ("numerics.pressure.rtol=1e-6", "numerics.pressure.rtol=1e-4",
 
 FISHWAY_MPS_D0 = {
     "plunging": (0.015, 0.01, 0.0075, 0.006, 0.005),
-    "streaming": (0.02, 0.04 / 3, 0.01, 0.008),
+    "streaming": (0.02, 0.01, 0.02 / 3),
 }
 """MPS levels (m) of each fishway: the drop (0.06 / 0.04 m) must be a whole number of d0 (the scene
-refuses others) and the pool, weir and crest lengths should be (they snap to the lattice), so the
-two scenes have their own ladders."""
+refuses others) and the pool, weir, fill and crest lengths should be (they snap to the lattice;
+``tests/test_accuracy.py`` checks it), so the two scenes have their own ladders.  The streaming
+weir of 0.54 m allows no 13.3 or 8 mm level (until 2026-12-14 the 0.44 m pool swept 20, 13.3,
+10 and 8 mm)."""
 FISHWAY_VOF_DX = {
     "plunging": (0.01, 0.005, 0.01 / 3),
     "streaming": (0.02, 0.01, 0.005),

@@ -69,7 +69,7 @@ def test_every_fishway_level_is_one_its_scene_accepts():
             assert s.geometry.d0 == c.resolution
             # The weir and the fill on whole lattice rows too: the scene accepts others (the particle
             # lattice rounds them), but a level would then hold another pool, and the streaming
-            # pool's Qt moves 1.7x per centimetre of head (scenes/streaming.toml).
+            # pool's Qt moves up to 2x per centimetre of head (scenes/streaming.toml).
             fw = s.fishway
             for length in (fw.weir_height, fw.fill_depth, fw.weir_thickness, fw.pool_length):
                 rows = length / c.resolution

@@ -120,7 +120,7 @@ def test_streaming_regime():
           f"{fw['quiet_speed_ratio']:.3f}, surface peak at x = {fw['surface_peak_x']:.3f} m")
     assert fw["Qt"] > 0.25  # seed: 1.48
     # Near the seed's 1.48: within a factor 2, since one particle row (1 cm) of head moves the
-    # pool's Qt by up to 1.7x (scenes/streaming.toml), so the reconstruction cannot pin it closer.
+    # pool's Qt by up to 2x (scenes/streaming.toml), so the reconstruction cannot pin it closer.
     assert SEED_QT_STREAMING / 2 < fw["Qt"] < 2 * SEED_QT_STREAMING
     assert fw["regime"] == "streaming"
     # Seed Fig. 5: below y = 0.4 m the water is nearly still: mean time-mean speed there under a
