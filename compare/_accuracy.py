@@ -73,15 +73,21 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
         cases += [Case(name, "interFoam", path, d, t_end, sets=sets, label=f"dx {1e3 * d:.3g} mm") for d in vof_dx]
         # Options of the fishway MPS run, one change each, at the scene's own d0 (the first quick
         # level), against the resolution case of that d0.
-        d_opt = mps_d0[0] if quick else FISHWAY_OPTION_D0
+        d_opt = mps_d0[0] if quick else _scene_d0(path)
         for o in FISHWAY_OPTIONS[:1] if quick else FISHWAY_OPTIONS:
             cases.append(Case(name, "mps", path, d_opt, t_end, sets=sets + (o,), option=o,
                               label=f"d0 {1e3 * d_opt:.3g} mm {o}"))
     return cases
 
 
-FISHWAY_OPTION_D0 = 0.01
-"""m: the d0 of the fishway scenes, where their options are measured."""
+def _scene_d0(path: str) -> float:
+    """The d0 a scene file runs at (m): where its fishway options are measured."""
+    from mps._scene import load_scene
+
+    from ._sweep import ROOT
+
+    return load_scene(ROOT / path).geometry.d0
+
 FISHWAY_OPTIONS = ("numerics.pressure.rtol=1e-6", "numerics.pressure.rtol=1e-4", "numerics.courant=0.2")
 """MPS options of the fishway scenes beside their defaults: the PPE tolerance they ran at until
 2026-12-14 and one between, and twice the seed's time step."""
