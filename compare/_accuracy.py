@@ -231,8 +231,10 @@ def analyse(results: list[dict]) -> dict:
     fish = {}
     for name in sorted({r["case"]["group"] for r in ok} - {"dam_break", "options"}):
         fish[name] = {}
+        # The resolution levels of each solver; the MPS option cases are measured against them below.
+        levels = {s: [r for r in group(name, s) if not r["case"]["option"]] for s in ("mps", "interFoam")}
         for solver in ("mps", "interFoam"):
-            rs = [r for r in group(name, solver) if not r["case"]["option"]]
+            rs = levels[solver]
             if not rs:
                 continue
             finest = rs[-1]
@@ -247,8 +249,7 @@ def analyse(results: list[dict]) -> dict:
             orders = {k: observed_orders(h, [x.get(f"{k}_vs_finest") for x in rows[:-1]])
                       for k in ("q", "surface", "velocity")}
             fish[name][solver] = {"rows": rows, "order_vs_finest": orders}
-        m = [r for r in group(name, "mps") if not r["case"]["option"]]
-        v = group(name, "interFoam")
+        m, v = levels["mps"], levels["interFoam"]
         opts = []
         for r in (x for x in group(name, "mps") if x["case"]["option"]):
             base = next((x for x in m if x["case"]["resolution"] == r["case"]["resolution"]), None)

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _kernels as K
 from ._diagnostics import SCENE_DIAGNOSTICS, common
-from ._effects import build_effects, runs_in_mps
+from ._effects import build_effects
 from ._geometry import build_particles, inside_solid
 from ._neighbours import NeighbourList
 from ._output import RunDirectory
@@ -406,7 +406,7 @@ class Simulation:
             "status": status,
             "plan": self.plan(),
             # What MPS ran, and what the scene declares (a closure may be interFoam's alone).
-            "effects": [n for n in self.scene.effects.declared() if runs_in_mps(self.scene, n)],
+            "effects": [e.name for e in self.effects],
             "effects_declared": self.scene.effects.declared(),
             "initial_state": self.initial_origin or "scene",
             "particles": {
