@@ -123,7 +123,8 @@ accuracy: $(STAMP) openfoam
 # -> bench/fishway.json; the interFoam plunging reference at two mesh sizes -> bench/results.json.
 bench: $(STAMP) openfoam
 	$(PY) bench/bench_dam_break.py --out bench/results.json
-	$(PY) bench/bench_fishway.py --out bench/fishway.json
+	$(PY) bench/bench_fishway.py --scenes plunging --repeats 3 --out bench/fishway.json
+	$(PY) bench/bench_fishway.py --scenes streaming --out bench/fishway.json
 	$(PY) bench/bench_vof.py --scene plunging --dx 0.01 0.005 --out bench/results.json
 
 lint: $(STAMP)

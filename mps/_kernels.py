@@ -16,13 +16,29 @@ from numba import njit, prange
 # A floor on pair distance: two coincident particles must not give an infinite weight.
 _R_FLOOR = 1.0e-9
 
+# Reassociation only (no approximate maths, NaN and infinity kept): it lets LLVM vectorise the
+# sums over a row's pairs (AVX gathers), 1.25x on the number-density sweep at the streaming size;
+# the sums then differ from the sequential order by round-off.  Not for the matrix products: their
+# rows (~28 entries) are too short, and vectorised they are 1.4x slower.
+_PAIR_SUMS = {"reassoc"}
+
 
 @njit(cache=True, inline="always")
 def weight(r, re):
-    """Seed eq. (4): w(r) = re/r - 1 for r < re, else 0."""
-    if r >= re:
-        return 0.0
-    return re / max(r, _R_FLOOR * re) - 1.0
+    """Seed eq. (4): w(r) = re/r - 1 for r < re, else 0, written max(re/r - 1, 0) (the same
+    number, without a branch)."""
+    return max(re / max(r, _R_FLOOR * re) - 1.0, 0.0)
+
+
+@njit(cache=True, inline="always")
+def weight_r2(r2, re):
+    """``weight`` from the squared distance r2, with no branch at all.
+
+    The pair loops run over a Verlet list with a skin, where about a quarter of the pairs lie
+    beyond re in no predictable order: a branch on r2 < re^2 is mispredicted so often that
+    computing the weight of every pair (0 beyond re) is 1.4x faster (measured on the streaming
+    pool's neighbour sweeps)."""
+    return max(re / np.sqrt(max(r2, (_R_FLOOR * re) ** 2)) - 1.0, 0.0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -84,29 +100,30 @@ def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
         simg[s] = entry_img[e]
     inv_cell = 1.0 / cell
     rc2 = rc * rc
-    slot_nbr = np.empty(n_rows * capacity, np.int32)
-    slot_img = np.empty(n_rows * capacity, np.int8)
+    width = capacity + 1  # a row's slots and one scratch slot (branch-free writes, below)
+    slot_nbr = np.empty(n_rows * width, np.int32)
+    slot_img = np.empty(n_rows * width, np.int8)
     counts = np.zeros(n_rows + 1, np.int64)
     overflow = 0
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
         cx, cy = _cell_of(xi, yi, xmin, ymin, inv_cell, nx, ny)
-        base = i * capacity
+        base = i * width
         c = 0
         for gy in range(max(cy - 2, 0), min(cy + 3, ny)):
             row = gy * nx
             for s in range(cell_start[row + max(cx - 2, 0)], cell_start[row + min(cx + 3, nx)]):
+                # Branch-free: half the stencil's candidates are pairs, in no predictable order, so
+                # each is written to the next slot (the scratch one once the row is full), which
+                # only advances for a pair.
                 dx = sx[s] - xi
                 dy = sy[s] - yi
-                if dx * dx + dy * dy < rc2:
-                    j = sidx[s]
-                    if j == i and simg[s] == 0:
-                        continue
-                    if c < capacity:
-                        slot_nbr[base + c] = j
-                        slot_img[base + c] = simg[s]
-                    c += 1
+                j = sidx[s]
+                q = base + min(c, capacity)
+                slot_nbr[q] = j
+                slot_img[q] = simg[s]
+                c += 1 if (dx * dx + dy * dy < rc2) & ((j != i) | (simg[s] != 0)) else 0
         if c > capacity:
             overflow += 1
         counts[i + 1] = c
@@ -117,7 +134,7 @@ def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
     nbr = np.empty(start[-1], np.int32)
     img = np.empty(start[-1], np.int8)
     for i in prange(n_rows):
-        base = i * capacity
+        base = i * width
         q = start[i]
         for c in range(start[i + 1] - start[i]):
             nbr[q + c] = slot_nbr[base + c]
@@ -138,8 +155,7 @@ def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
             j = nbr[k]
             dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
             dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
-            if dx * dx + dy * dy < rc2:
-                c += 1
+            c += 1 if dx * dx + dy * dy < rc2 else 0  # a select, not a branch
         counts[i + 1] = c
     near_start = np.cumsum(counts)
     near_nbr = np.empty(near_start[-1], np.int32)
@@ -273,7 +289,7 @@ def periodic_wrap(pos, n, x0, length, tx, ty, passes, moved):
 # Operators.
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def number_density(pos, images, start, nbr, img, n_rows, re, out):
     """Seed eq. (5): n_i = sum_{j != i} w(|r_ij|), over every neighbour (fluid, wall, dummy)."""
     for i in prange(n_rows):
@@ -284,16 +300,17 @@ def number_density(pos, images, start, nbr, img, n_rows, re, out):
             j = nbr[k]
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            s += weight(np.sqrt(dx * dx + dy * dy), re)
+            s += weight_r2(dx * dx + dy * dy, re)
         out[i] = s
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def number_density_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve, re, coeff, out, div):
     """``number_density`` and the velocity divergence (same radius, same positions) in one sweep
     of the neighbours, for the mixed PPE source: out_i = sum w (seed eq. (5)) and
     <div u>_i = coeff sum (u_j - u_i) . r_ij w / r^2 (coeff = d/n0) over fluid and wall neighbours
-    (walls at rest; dummies count in n only)."""
+    (walls at rest; dummies count in n only).  Branch-free over the pairs (``weight_r2``)."""
+    r2_floor = (_R_FLOOR * re) ** 2
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -305,24 +322,23 @@ def number_density_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve
             j = nbr[k]
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 < re * re:
-                w = weight(np.sqrt(r2), re)
-                s += w
-                if j < n_solve:
-                    d += ((vel[j, 0] - ui) * dx + (vel[j, 1] - vi) * dy) * w / max(r2, (_R_FLOOR * re) ** 2)
+            r2 = max(dx * dx + dy * dy, r2_floor)
+            w = weight_r2(r2, re)
+            s += w
+            moving = 1.0 if j < n_solve else 0.0  # a select, not a branch
+            d += moving * ((vel[j, 0] - ui) * dx + (vel[j, 1] - vi) * dy) * w / r2
         out[i] = s
         div[i] = coeff * d
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, acc):
     """Seed eq. (6): nu <lap u>_i = (2 d nu / (n0 lambda)) sum (u_j - u_i) w, added to acc.
 
     ``coeff`` = 2 d nu / (n0 lambda) with n0, lambda of the Laplacian radius.  Neighbours are fluid
     and wall particles (wall velocity zero: approximate no-slip); dummies hold no velocity.
+    Branch-free over the pairs (``weight_r2``).
     """
-    re2 = re * re
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -332,15 +348,11 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
         ay = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve:
-                continue
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 < re2:  # the list's skin pairs: no sqrt for them
-                w = weight(np.sqrt(r2), re)
-                ax += (vel[j, 0] - ui) * w
-                ay += (vel[j, 1] - vi) * w
+            w = weight_r2(dx * dx + dy * dy, re) * (1.0 if j < n_solve else 0.0)  # dummies: none
+            ax += (vel[j, 0] - ui) * w
+            ay += (vel[j, 1] - vi) * w
         acc[i, 0] += coeff * ax
         acc[i, 1] += coeff * ay
 
@@ -644,7 +656,7 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
         status[i] = st
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
     """The pressure Poisson equation as a symmetric positive definite CSR system A p = b.
 
@@ -659,7 +671,6 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
     """
     # One pass: row i goes into its own slots (at most its Verlet neighbours + the diagonal, at
     # start[i] + i), then the rows are packed.
-    r2max = re_lap * re_lap
     slot_idx = np.empty(start[n_solve] + n_solve, np.int32)
     slot_val = np.empty(start[n_solve] + n_solve, np.float64)
     counts = np.zeros(n_solve + 1, np.int64)
@@ -676,21 +687,18 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
         yi = pos[i, 1]
         diag = 0.0
         for k in range(start[i], start[i + 1]):
+            # Branch-free (``weight_r2``): every pair is written to the next slot, which only
+            # advances for a coupling (w > 0 to an unknown).
             j = nbr[k]
-            if j >= n_solve or status[j] == INACTIVE:
-                continue
+            jj = min(j, n_solve - 1)  # a dummy's status is never read: its weight is zeroed
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 >= r2max:
-                continue
-            w = weight(np.sqrt(r2), re_lap)
-            if w > 0.0:
-                diag += w
-                if status[j] == UNKNOWN:
-                    slot_idx[q] = j
-                    slot_val[q] = -w
-                    q += 1
+            st = status[jj]
+            w = weight_r2(dx * dx + dy * dy, re_lap) * (1.0 if (j < n_solve) & (st != INACTIVE) else 0.0)
+            diag += w
+            slot_idx[q] = j
+            slot_val[q] = -w
+            q += 1 if (w > 0.0) & (st == UNKNOWN) else 0
         slot_val[q0] = diag + diag_shift
         counts[i + 1] = q - q0
         b[i] = rhs_coeff * source[i]
@@ -722,7 +730,7 @@ def dot(a, b):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def relative_residual(indptr, indices, data, b, x):
     """||b - A x|| / ||b|| (1 where ||b|| = 0 and x != 0, 0 where both vanish), in one sweep."""
     nb2 = 0.0
@@ -818,7 +826,7 @@ def _correction_matrix(mxx, mxy, myy, n0):
     return dim, 0.0, dim
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
     """Seed eq. (3) with the d/n0 the text names: <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2.
 
@@ -829,6 +837,7 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
     surface, walls); where that matrix is near-singular (a few neighbours on a line) d I is kept.
     """
     dim = 2.0
+    r2_floor = (_R_FLOOR * re) ** 2
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -843,26 +852,25 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
         sx = 0.0
         sy = 0.0
         for k in range(start[i], start[i + 1]):
+            # Branch-free over the pairs (``weight_r2``): w = 0 beyond re and for dummies.
             j = nbr[k]
-            if j >= n_solve:
-                continue
+            jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weight is zeroed
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 < re * re:
-                if min_form and p[j] < p_hat:
-                    p_hat = p[j]
-                r2 = max(r2, (_R_FLOOR * re) ** 2)
-                w = weight(np.sqrt(r2), re)
-                f = w / r2
-                gx += p[j] * f * dx
-                gy += p[j] * f * dy
-                sx += f * dx
-                sy += f * dy
-                if corrected:
-                    mxx += w * dx * dx / r2
-                    mxy += w * dx * dy / r2
-                    myy += w * dy * dy / r2
+            r2 = max(dx * dx + dy * dy, r2_floor)
+            w = weight_r2(r2, re) * (1.0 if j < n_solve else 0.0)
+            pj = p[jj]
+            if min_form:
+                p_hat = min(p_hat, pj if w > 0.0 else p_hat)
+            f = w / r2
+            gx += pj * f * dx
+            gy += pj * f * dy
+            sx += f * dx
+            sy += f * dy
+            if corrected:
+                mxx += f * dx * dx
+                mxy += f * dx * dy
+                myy += f * dy * dy
         gx -= p_hat * sx
         gy -= p_hat * sy
         cxx, cxy, cyy = dim, 0.0, dim
@@ -1005,20 +1013,26 @@ _COLLISION_SLOTS = 8
 @njit(cache=True, parallel=True)
 def _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, scan2, slots):
     """The list entries k of the pairs (each once, as ``collide`` visits them) closer than
-    sqrt(scan2), up to ``_COLLISION_SLOTS`` per row; returns each row's count (a parallel scan)."""
+    sqrt(scan2), up to ``_COLLISION_SLOTS`` per row in rows of ``_COLLISION_SLOTS`` + 1 slots
+    (the last one scratch); returns each row's count (a parallel scan).
+
+    Branch-free: every entry is written to the row's next slot, which only advances for a
+    candidate.  A branch on the pair's order (j > i, half the fluid pairs in no predictable order)
+    made this scan cost as much as a number-density sweep."""
+    width = _COLLISION_SLOTS + 1
     counts = np.zeros(n_fluid, np.int64)
     for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
         c = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve or (j < n_fluid and j <= i and img[k] == 0):
-                continue
-            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
-            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
-            if dx * dx + dy * dy < scan2:
-                if c < _COLLISION_SLOTS:
-                    slots[i * _COLLISION_SLOTS + c] = k
-                c += 1
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            slots[i * width + min(c, _COLLISION_SLOTS)] = k
+            # The rare close pair first: the order test after it is then seldom evaluated.
+            close = dx * dx + dy * dy < scan2
+            c += 1 if close and (j < n_solve) and ((j >= n_fluid) or (j > i) or (img[k] != 0)) else 0
         counts[i] = c
     return counts
 
@@ -1071,7 +1085,7 @@ def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, resti
     it would then collide at the next step.  A row with more candidates than slots falls back
     to the pass over every pair."""
     d2 = distance * distance
-    slots = np.empty(n_fluid * _COLLISION_SLOTS, np.int64)
+    slots = np.empty(n_fluid * (_COLLISION_SLOTS + 1), np.int64)
     counts = _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, 2.25 * d2, slots)
     count = 0
     if n_fluid > 0 and counts.max() > _COLLISION_SLOTS:
@@ -1085,7 +1099,7 @@ def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, resti
         return count
     for i in range(n_fluid):
         for c in range(counts[i]):
-            k = slots[i * _COLLISION_SLOTS + c]
+            k = slots[i * (_COLLISION_SLOTS + 1) + c]
             if _collide_pair(pos, vel, images, i, nbr[k], img[k], n_fluid, d2, restitution, dt):
                 count += 1
     return count
@@ -1283,10 +1297,20 @@ def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_id
             _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr,
                                     l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
             rz_new = dot(r, z)
-        cg_direction(p, z, rz_new / rz)
+        if n < SERIAL_VECTOR_ROWS:
+            _cg_direction_serial(p, z, rz_new / rz)
+        else:
+            cg_direction(p, z, rz_new / rz)
         rz = rz_new
         it += 1
     return it
+
+
+@njit(cache=True)
+def _cg_direction_serial(p, z, beta):
+    """p = z + beta p on one thread (``SERIAL_VECTOR_ROWS``)."""
+    for i in range(p.shape[0]):
+        p[i] = z[i] + beta * p[i]
 
 
 @njit(cache=True, parallel=True)

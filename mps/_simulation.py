@@ -23,6 +23,7 @@ from . import _kernels as K
 from ._diagnostics import SCENE_DIAGNOSTICS, common
 from ._effects import build_effects
 from ._geometry import build_particles, inside_solid
+from ._memory import keep_freed_memory
 from ._neighbours import NeighbourList
 from ._output import RunDirectory
 from ._pressure import make_solver, solve_pressure
@@ -86,6 +87,7 @@ class Simulation:
                  initial: tuple[np.ndarray, np.ndarray, str] | None = None):
         """``initial``: (positions, velocities, where from) of the fluid particles to start from
         instead of the scene's water at rest (``mps._initial``); walls and dummies stay the scene's."""
+        keep_freed_memory()  # each step's MiB of scratch is reused, not page-faulted in again
         self.scene = scene
         self.consts = Constants.of(scene)
         self.d0 = self.consts.d0

@@ -123,3 +123,153 @@ def test_ppe_matrix_is_symmetric_positive_definite():
     off = status != K.UNKNOWN
     assert np.allclose(a[off][:, off], np.eye(off.sum())) and np.all(b[off] == 0)
     assert np.all(a[off][:, ~off] == 0)
+
+
+# ---------------------------------------------------------------------------------------------
+# The pair sweeps on a disordered cloud against a brute-force reference over every pair.  The
+# kernels run branch-free over a Verlet list with a skin (``K.weight_r2``): the skin pairs, the
+# dummies and the inactive walls must contribute exactly nothing, which a lattice alone does not
+# show (its pairs sit at a few fixed distances).
+
+
+def _cloud(seed, n_fluid=60, n_wall=15, n_dummy=10, d0=0.01):
+    """Fluid jittered off a lattice, then walls, then dummies (the solver's particle order)."""
+    rng = np.random.default_rng(seed)
+    n = n_fluid + n_wall + n_dummy
+    side = int(np.ceil(np.sqrt(n)))
+    i, j = np.divmod(np.arange(n), side)
+    pos = np.column_stack([i, j]) * d0 + rng.uniform(-0.35, 0.35, size=(n, 2)) * d0
+    vel = rng.normal(size=(n, 2))
+    vel[n_fluid:] = 0.0  # walls and dummies are at rest
+    return np.ascontiguousarray(pos), np.ascontiguousarray(vel), n_fluid, n_fluid + n_wall
+
+
+def _brute(pos, re):
+    """(dx, dy, r2, w) for every ordered pair i != j, as dense arrays, w = 0 beyond re."""
+    d = pos[None, :, :] - pos[:, None, :]
+    dx, dy = d[..., 0], d[..., 1]
+    r2 = dx * dx + dy * dy
+    np.fill_diagonal(r2, np.inf)
+    r = np.sqrt(r2)
+    w = np.where(r < re, re / r - 1.0, 0.0)
+    return dx, dy, r2, w
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_pair_sweeps_match_brute_force_on_a_disordered_cloud(seed):
+    d0, re = 0.01, 3.1 * 0.01
+    pos, vel, nf, ns = _cloud(seed)
+    n = len(pos)
+    nl = NeighbourList(cutoff=re, skin=0.5 * d0, n_rows=ns, n_moving=nf)
+    nl.build(pos)
+    dx, dy, r2, w = _brute(pos, re)
+    moving = np.arange(n) < ns  # fluid and wall neighbours; dummies count in n only
+    # Round-off only: the kernels sum the same terms in another order (rtol 1e-12).
+    n_star = np.empty(ns)
+    K.number_density(pos, *nl.arrays, ns, re, n_star)
+    assert np.allclose(n_star, w[:ns].sum(axis=1), rtol=1e-12, atol=0.0)
+
+    coeff = 2.0 / 7.0
+    n_div, div = np.empty(ns), np.empty(ns)
+    K.number_density_divergence(pos, vel, *nl.arrays, ns, ns, re, coeff, n_div, div)
+    du = vel[None, :, :] - vel[:, None, :]
+    f = np.where(np.isfinite(r2), w / r2, 0.0) * moving[None, :]
+    ref_div = coeff * (f * (du[..., 0] * dx + du[..., 1] * dy)).sum(axis=1)[:ns]
+    assert np.allclose(n_div, n_star, rtol=1e-12, atol=0.0)
+    assert np.allclose(div, ref_div, rtol=1e-10, atol=1e-12 * np.abs(ref_div).max())
+
+    acc = np.zeros((nf, 2))
+    K.viscous_acceleration(pos, vel, *nl.arrays, nf, ns, re, coeff, acc)
+    wm = w * moving[None, :]
+    ref_acc = coeff * np.einsum("ij,ijk->ik", wm, du)[:nf]
+    assert np.allclose(acc, ref_acc, rtol=1e-10, atol=1e-12 * np.abs(ref_acc).max())
+
+
+@pytest.mark.parametrize("min_form", [False, True], ids=["seed_form", "min_pressure"])
+@pytest.mark.parametrize("corrected", [False, True], ids=["plain", "GC"])
+def test_pressure_gradient_matches_brute_force_on_a_disordered_cloud(min_form, corrected):
+    d0, re = 0.01, 3.1 * 0.01
+    pos, _, nf, ns = _cloud(7)
+    n = len(pos)
+    rng = np.random.default_rng(8)
+    p = np.zeros(n)
+    p[:ns] = rng.uniform(0.0, 100.0, ns)  # dummies hold no pressure
+    nl = NeighbourList(cutoff=re, skin=0.5 * d0, n_rows=ns, n_moving=nf)
+    nl.build(pos)
+    n0 = K.lattice_constants(3.1)[0]
+    out = np.empty((nf, 2))
+    K.pressure_gradient(pos, *nl.arrays, nf, ns, p, re, n0, min_form, corrected, out)
+    dx, dy, r2, w = _brute(pos, re)
+    w = w * (np.arange(n) < ns)[None, :]
+    ref = np.empty((nf, 2))
+    for i in range(nf):
+        near = w[i] > 0.0
+        p_hat = min(p[i], p[near].min()) if min_form and near.any() else p[i]
+        f = w[i] / r2[i]
+        g = np.array([(f * (p - p_hat) * dx[i]).sum(), (f * (p - p_hat) * dy[i]).sum()])
+        c = 2.0 * np.eye(2)
+        if corrected:
+            m = np.array([[(f * dx[i] * dx[i]).sum(), (f * dx[i] * dy[i]).sum()],
+                          [(f * dx[i] * dy[i]).sum(), (f * dy[i] * dy[i]).sum()]]) / n0
+            if np.linalg.det(m) > 0.1 / 4.0:  # the kernel's trust threshold (det of a full lattice: 1/4)
+                c = np.linalg.inv(m)
+        ref[i] = c @ g / n0
+    # Round-off of sums of terms up to ~1e6 Pa/m: rtol 1e-9 of the largest component.
+    assert np.allclose(out, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+
+
+def test_ppe_assembly_matches_brute_force_with_every_row_status():
+    import scipy.sparse as sp
+
+    d0, re = 0.01, 3.1 * 0.01
+    pos, _, nf, ns = _cloud(11)
+    nl = NeighbourList(cutoff=re, skin=0.5 * d0, n_rows=ns, n_moving=nf)
+    nl.build(pos)
+    rng = np.random.default_rng(12)
+    status = rng.choice([K.UNKNOWN, K.DIRICHLET], size=ns, p=[0.7, 0.3]).astype(np.int8)
+    status[nf:nf + 5] = K.INACTIVE  # walls out of the fluid's reach
+    source = rng.normal(size=ns)
+    rhs, shift = 3.0, 0.25
+    indptr, indices, data, b = K.assemble_ppe(pos, *nl.arrays, ns, status, source, re, rhs, shift)
+    a = sp.csr_matrix((data, indices, indptr), shape=(ns, ns)).toarray()
+    _, _, _, w = _brute(pos, re)
+    w = w[:ns, :ns] * (status != K.INACTIVE)[None, :]  # dummies and inactive walls: left out
+    ref = np.eye(ns)
+    ref_b = np.zeros(ns)
+    for i in np.nonzero(status == K.UNKNOWN)[0]:
+        ref[i] = np.where(status == K.UNKNOWN, -w[i], 0.0)
+        ref[i, i] = w[i].sum() + shift  # Dirichlet neighbours (p = 0) add to the diagonal only
+        ref_b[i] = rhs * source[i]
+    assert np.allclose(a, ref, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(b, ref_b)
+    # No stored zeros: a coupling is stored only where w > 0 (the matrix product's cost).
+    assert np.all(data != 0.0)
+
+
+@pytest.mark.parametrize("crowded", [False, True], ids=["few_candidates", "over_the_slots"])
+def test_collision_matches_a_pass_over_every_pair(crowded):
+    """``K.collide`` scans for candidates in parallel, then collides them in order; a pass over
+    every listed pair, in the same order, must give the same velocities and positions.  dt is
+    small, so no pair outside the candidates' 1.5 distance is drawn in by the pass.  ``crowded``
+    squeezes one fluid particle's neighbourhood so that its row has more candidates than
+    ``K._COLLISION_SLOTS`` and the kernel falls back to the full pass."""
+    d0 = 0.01
+    pos, vel, nf, ns = _cloud(21)
+    if crowded:
+        pos[1:12] = pos[0] + np.random.default_rng(22).uniform(-0.2, 0.2, size=(11, 2)) * d0
+    nl = NeighbourList(cutoff=3.1 * d0, skin=0.5 * d0, n_rows=ns, n_moving=nf)
+    nl.build(pos)
+    distance, restitution, dt = 0.5 * d0, 0.2, 1e-7
+    p1, v1 = pos.copy(), vel.copy()
+    count = K.collide(p1, v1, *nl.arrays, nf, ns, distance, restitution, dt)
+    p2, v2 = pos.copy(), vel.copy()
+    ref = 0
+    images, start, nbr, img = nl.arrays
+    for i in range(nf):
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= ns or (j < nf and j <= i and img[k] == 0):
+                continue  # each fluid pair once (j > i); walls always; dummies never
+            ref += K._collide_pair(p2, v2, images, i, j, img[k], nf, distance**2, restitution, dt)
+    assert count == ref and count > 0
+    assert np.array_equal(v1, v2) and np.array_equal(p1, p2)

@@ -140,3 +140,17 @@ def test_cli_run_and_refuses_to_overwrite(tmp_path):
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert again.returncode == 2 and "--resume" in again.stderr
+
+
+def test_freed_memory_is_kept_for_the_next_step_on_glibc():
+    """``keep_freed_memory`` (run by every Simulation) sets glibc's allocator once; elsewhere it
+    reports False and changes nothing."""
+    import platform
+
+    from mps._memory import keep_freed_memory
+
+    applied = keep_freed_memory()
+    if platform.libc_ver()[0] == "glibc":
+        assert applied is True
+    else:
+        assert applied is False
