@@ -88,7 +88,7 @@ class ViscosityEffect:
     """Laminar viscosity nu <lap u> (seed eq. (6)) with nu = fluid.kinematic_viscosity."""
 
 
-TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon")
+TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon", "realizable_k_epsilon", "rng_k_epsilon")
 SOLVERS = ("mps", "interFoam")
 """The two solvers a scene's closure can be given to (``effects.turbulence.solvers``)."""
 
@@ -105,13 +105,16 @@ WALL_PRODUCTIONS = ("strain", "wall_function")
 class TurbulenceEffect:
     """Turbulence: by default the sub-particle-scale Smagorinsky eddy viscosity (the seed's named
     future work) nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai 2001), added to the momentum
-    equation; or a RANS closure (k-epsilon in both solvers, k-omega SST in interFoam only)."""
+    equation; or a RANS closure (k-epsilon in both solvers; k-omega SST and the k-epsilon
+    variants in interFoam only)."""
 
     model: str = "smagorinsky"
     """'smagorinsky' (both solvers), 'k_epsilon' (RANS standard k-epsilon with the log-law wall
     function, both solvers with the same constants) or 'k_omega_sst' (RANS k-omega SST with wall
-    functions, the engineering-standard closure of interFoam fishway studies; the MPS solver
-    refuses it).  smagorinsky and filter_width belong to the Smagorinsky model only."""
+    functions, the engineering-standard closure of interFoam fishway studies), 'realizable_k_epsilon'
+    or 'rng_k_epsilon' (the standard model's realizable and RNG variants, OpenFOAM's realizableKE
+    and RNGkEpsilon); the MPS solver refuses the last three.  smagorinsky and filter_width belong
+    to the Smagorinsky model only."""
     smagorinsky: float = 0.12
     """Cs; about 0.1-0.2 in the literature."""
     filter_width: float = 1.0

@@ -193,20 +193,29 @@ def _copy_closure(case: Path, model: str) -> None:
         shutil.copyfile(f, case / "0" / f.name)
 
 
-RAS_MODELS = {"k_omega_sst": ("kOmegaSST", "omega"), "k_epsilon": ("kEpsilon", "epsilon")}
-"""The scene's RANS closures: OpenFOAM's model name and its second transported field."""
+RAS_MODELS = {
+    "k_omega_sst": ("kOmegaSST", "omega", "k_omega_sst"),
+    "k_epsilon": ("kEpsilon", "epsilon", "k_epsilon"),
+    # The standard model's variants with a limited production where the strain is large
+    # (impinging and plunging jets, where the standard one over-spreads): the same fields.
+    "realizable_k_epsilon": ("realizableKE", "epsilon", "k_epsilon"),
+    "rng_k_epsilon": ("RNGkEpsilon", "epsilon", "k_epsilon"),
+}
+"""The scene's RANS closures: OpenFOAM's model name, its second transported field and the
+closure folder its initial fields come from (``closures/``)."""
 
 
 def _write_ras(case: Path, model: str) -> None:
-    """A RANS closure with wall functions (stock v1912: k-omega SST, or the standard k-epsilon of
-    Launder & Spalding 1974): turbulenceProperties, the k, omega/epsilon and nut fields, their
+    """A RANS closure with wall functions (stock v1912: k-omega SST, the standard k-epsilon of
+    Launder & Spalding 1974, or its realizable (Shih et al. 1995) and RNG (Yakhot et al. 1992)
+    variants): turbulenceProperties, the k, omega/epsilon and nut fields, their
     schemes and solvers; the momentum predictor is on (k and omega need it to converge in the
     PISO loop of a periodic pool, as measured)."""
-    foam_name, second = RAS_MODELS[model]
+    foam_name, second, fields = RAS_MODELS[model]
     tp = FoamFile(case / "constant" / "turbulenceProperties")
     tp["simulationType"] = "RAS"
     tp["RAS"] = {"RASModel": foam_name, "turbulence": True, "printCoeffs": True}
-    _copy_closure(case, model)
+    _copy_closure(case, fields)
     sch = FoamFile(case / "system" / "fvSchemes")
     for term in ("div(phi,k)", f"div(phi,{second})", "div(rhoPhi,k)", f"div(rhoPhi,{second})"):
         sch["divSchemes", term] = ("Gauss", "upwind")

@@ -326,7 +326,7 @@ def test_ras_closure_is_written_and_runs(tmp_path, model):
 
     from openfoam_cases._run import run_case
 
-    foam_name, second = RAS_MODELS[model]
+    foam_name, second, _ = RAS_MODELS[model]
     case = _short_case(tmp_path, "ras", 1.0, 0.5, f'effects.turbulence={{model="{model}"}}')
     tp = FoamFile(case / "constant" / "turbulenceProperties")
     assert tp["simulationType"] == "RAS" and tp["RAS", "RASModel"] == foam_name
@@ -354,6 +354,8 @@ def test_mps_refuses_a_closure_it_does_not_have():
 
     with pytest.raises(SceneError, match="effects.turbulence.model"):
         Simulation(scene("plunging", 'effects.turbulence={model="k_omega_sst"}'))
+    with pytest.raises(SceneError, match="effects.turbulence.model"):
+        Simulation(scene("plunging", 'effects.turbulence={model="realizable_k_epsilon"}'))
     with pytest.raises(SceneError, match="effects.turbulence.model"):
         scene("plunging", 'effects.turbulence={model="spalart_allmaras"}')
 
