@@ -120,7 +120,8 @@ accuracy: $(STAMP) openfoam
 	$(PY) -m compare.accuracy --out results/accuracy --record bench/results.json $(ACCURACY_ARGS)
 
 # Benchmarks: dam break at several resolutions -> bench/results.json; the full 24 s fishway runs
-# -> bench/fishway.json; the interFoam plunging reference at two mesh sizes -> bench/results.json.
+# -> bench/fishway.json (plunging three times, its median reported: this machine's speed drifts);
+# the interFoam plunging reference at two mesh sizes -> bench/results.json.
 bench: $(STAMP) openfoam
 	$(PY) bench/bench_dam_break.py --out bench/results.json
 	$(PY) bench/bench_fishway.py --scenes plunging --repeats 3 --out bench/fishway.json
