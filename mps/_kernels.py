@@ -835,22 +835,28 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
     ``corrected`` (GC, Khayyer & Gotoh 2011): d/n0 becomes C_i/n0 with
     C_i = [(1/n0) sum w r_ij (x) r_ij / r^2]^-1, exact for linear fields on truncated supports (free
     surface, walls); where that matrix is near-singular (a few neighbours on a line) d I is kept.
+
+    One pass over the pairs: sum (p_j - p_hat) v_ij = sum p_j v_ij - p_hat sum v_ij (v_ij =
+    r_ij w / r^2), so p_hat can come last.  Its minimum is taken over the pressures' order keys
+    (``_order_key``: integers, which the vectorised loop reduces; a floating-point minimum kept
+    the loop scalar at twice the time), and a second, per-particle pass subtracts it.
     """
     dim = 2.0
     r2_floor = (_R_FLOOR * re) ** 2
+    p_key = p.view(np.int64)
+    sums = np.empty((n_fluid, 7))  # sum p_j v, sum v (x, y), then C (xx, xy, yy)
+    hat_bits = np.empty(n_fluid, np.int64)
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
-        p_hat = p[i]
+        key_hat = _order_key(p_key[i])
         gx = 0.0
         gy = 0.0
+        sx = 0.0
+        sy = 0.0
         mxx = 0.0
         mxy = 0.0
         myy = 0.0
-        # One pass: sum (p_j - p_hat) v_ij = sum p_j v_ij - p_hat sum v_ij, v_ij = r_ij w / r^2,
-        # with p_hat (the minimum) found on the way.
-        sx = 0.0
-        sy = 0.0
         for k in range(start[i], start[i + 1]):
             # Branch-free over the pairs (``weight_r2``): w = 0 beyond re and for dummies.
             j = nbr[k]
@@ -861,7 +867,7 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
             w = weight_r2(r2, re) * (1.0 if j < n_solve else 0.0)
             pj = p[jj]
             if min_form:
-                p_hat = min(p_hat, pj if w > 0.0 else p_hat)
+                key_hat = min(key_hat, _order_key(p_key[jj]) if w > 0.0 else _KEY_MAX)
             f = w / r2
             gx += pj * f * dx
             gy += pj * f * dy
@@ -871,13 +877,34 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
                 mxx += f * dx * dx
                 mxy += f * dx * dy
                 myy += f * dy * dy
-        gx -= p_hat * sx
-        gy -= p_hat * sy
         cxx, cxy, cyy = dim, 0.0, dim
         if corrected:
             cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0)
-        out[i, 0] = (cxx * gx + cxy * gy) / n0
-        out[i, 1] = (cxy * gx + cyy * gy) / n0
+        hat_bits[i] = _order_key(key_hat)  # the key map is its own inverse: p_hat's bits
+        sums[i, 0] = gx
+        sums[i, 1] = gy
+        sums[i, 2] = sx
+        sums[i, 3] = sy
+        sums[i, 4] = cxx
+        sums[i, 5] = cxy
+        sums[i, 6] = cyy
+    p_hat = hat_bits.view(np.float64)
+    for i in prange(n_fluid):
+        gx = sums[i, 0] - p_hat[i] * sums[i, 2]
+        gy = sums[i, 1] - p_hat[i] * sums[i, 3]
+        out[i, 0] = (sums[i, 4] * gx + sums[i, 5] * gy) / n0
+        out[i, 1] = (sums[i, 5] * gx + sums[i, 6] * gy) / n0
+
+
+_KEY_MAX = np.int64(0x7FFFFFFFFFFFFFFF)
+
+
+@njit(cache=True, inline="always")
+def _order_key(bits):
+    """An integer that orders as the float64 whose bits (int64) it is given: the bits themselves
+    for a positive float, all but the sign bit flipped for a negative one (-0.0 orders just below
+    +0.0).  The map is its own inverse."""
+    return bits ^ ((bits >> 63) & _KEY_MAX)
 
 
 @njit(cache=True, parallel=True)

@@ -193,7 +193,7 @@ def test_pressure_gradient_matches_brute_force_on_a_disordered_cloud(min_form, c
     n = len(pos)
     rng = np.random.default_rng(8)
     p = np.zeros(n)
-    p[:ns] = rng.uniform(0.0, 100.0, ns)  # dummies hold no pressure
+    p[:ns] = rng.uniform(-50.0, 100.0, ns)  # negative too (unclipped PPE); dummies hold none
     nl = NeighbourList(cutoff=re, skin=0.5 * d0, n_rows=ns, n_moving=nf)
     nl.build(pos)
     n0 = K.lattice_constants(3.1)[0]
@@ -273,3 +273,16 @@ def test_collision_matches_a_pass_over_every_pair(crowded):
             ref += K._collide_pair(p2, v2, images, i, j, img[k], nf, distance**2, restitution, dt)
     assert count == ref and count > 0
     assert np.array_equal(v1, v2) and np.array_equal(p1, p2)
+
+
+def test_order_keys_order_as_the_floats():
+    """``K._order_key`` (the gradient's integer minimum) orders as the float64s whose bits it
+    maps, signs, zeros, subnormals and infinities included, and is its own inverse."""
+    rng = np.random.default_rng(5)
+    x = np.concatenate([rng.normal(size=500) * 10.0 ** rng.integers(-300, 300, 500),
+                        [0.0, -0.0, 5e-324, -5e-324, np.inf, -np.inf, 1.0, -1.0]])
+    bits = x.view(np.int64)
+    keys = np.array([K._order_key(b) for b in bits])
+    order = np.argsort(keys, kind="stable")
+    assert np.all(np.diff(x[order]) >= 0.0)
+    assert np.array_equal(np.array([K._order_key(k) for k in keys]), bits)
