@@ -826,6 +826,17 @@ def _correction_matrix(mxx, mxy, myy, n0):
     return dim, 0.0, dim
 
 
+_KEY_MAX = np.int64(0x7FFFFFFFFFFFFFFF)
+
+
+@njit(cache=True, inline="always")
+def _order_key(bits):
+    """An integer that orders as the float64 whose bits (int64) it is given: the bits themselves
+    for a positive float, all but the sign bit flipped for a negative one (-0.0 orders just below
+    +0.0).  The map is its own inverse."""
+    return bits ^ ((bits >> 63) & _KEY_MAX)
+
+
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
     """Seed eq. (3) with the d/n0 the text names: <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2.
@@ -894,17 +905,6 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
         gy = sums[i, 1] - p_hat[i] * sums[i, 3]
         out[i, 0] = (sums[i, 4] * gx + sums[i, 5] * gy) / n0
         out[i, 1] = (sums[i, 5] * gx + sums[i, 6] * gy) / n0
-
-
-_KEY_MAX = np.int64(0x7FFFFFFFFFFFFFFF)
-
-
-@njit(cache=True, inline="always")
-def _order_key(bits):
-    """An integer that orders as the float64 whose bits (int64) it is given: the bits themselves
-    for a positive float, all but the sign bit flipped for a negative one (-0.0 orders just below
-    +0.0).  The map is its own inverse."""
-    return bits ^ ((bits >> 63) & _KEY_MAX)
 
 
 @njit(cache=True, parallel=True)
