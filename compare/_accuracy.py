@@ -88,6 +88,7 @@ def _scene_d0(path: str) -> float:
 
     return load_scene(ROOT / path).geometry.d0
 
+
 FISHWAY_OPTIONS = ("numerics.pressure.rtol=1e-6", "numerics.pressure.rtol=1e-4", "numerics.courant=0.2")
 """MPS options of the fishway scenes beside their defaults: the PPE tolerance they ran at until
 2026-12-14 and one between, and twice the seed's time step."""
