@@ -69,11 +69,17 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
         else:
             sets = ()
             mps_d0, vof_dx, t_end = FISHWAY_MPS_D0[name], FISHWAY_VOF_DX[name], 24.0
-        cases += [Case(name, "mps", path, d, t_end, sets=sets, label=f"d0 {1e3 * d:.3g} mm") for d in mps_d0]
+        # The levels finer than the scene's own d0 solve the PPE tighter (``FINE_LEVEL_RTOL``).
+        d_scene = _scene_d0(path)
+        for d in mps_d0:
+            fine = d < d_scene * (1 - 1e-9)
+            extra = (f"numerics.pressure.rtol={FINE_LEVEL_RTOL!r}",) if fine else ()
+            label = f"d0 {1e3 * d:.3g} mm" + (f" (rtol {FINE_LEVEL_RTOL:g})" if fine else "")
+            cases.append(Case(name, "mps", path, d, t_end, sets=sets + extra, label=label))
         cases += [Case(name, "interFoam", path, d, t_end, sets=sets, label=f"dx {1e3 * d:.3g} mm") for d in vof_dx]
         # Options of the fishway MPS run, one change each, at the scene's own d0 (the first quick
         # level), against the resolution case of that d0.
-        d_opt = mps_d0[0] if quick else _scene_d0(path)
+        d_opt = mps_d0[0] if quick else d_scene
         for o in FISHWAY_OPTIONS[:1] if quick else FISHWAY_OPTIONS:
             cases.append(Case(name, "mps", path, d_opt, t_end, sets=sets + (o,), option=o,
                               label=f"d0 {1e3 * d_opt:.3g} mm {o}"))
@@ -92,6 +98,17 @@ def _scene_d0(path: str) -> float:
 FISHWAY_OPTIONS = ("numerics.pressure.rtol=1e-6", "numerics.pressure.rtol=1e-4", "numerics.courant=0.2")
 """MPS options of the fishway scenes beside their defaults: the PPE tolerance they ran at until
 2026-12-14 and one between, and twice the seed's time step."""
+
+
+FINE_LEVEL_RTOL = 1e-6
+"""PPE tolerance of the fishway MPS levels finer than the scene's d0.  The scenes' 1e-3 is free at
+their own d0 (the options: q within 2.3 % / 2.4 %, inside the run-to-run spread), and each solve's
+pressure error stays near rtol at every level (7e-4 to 1e-3 of its norm at 5 mm as at 10 mm, on
+solves captured from the plunging runs), but under refinement it biases the discharge: the
+plunging ladder at 1e-3 carried 2-4 % more than at 1e-6 at each of 7.5, 6 and 5 mm (0.0364 /
+0.0370 / 0.0394 against 0.0348 / 0.0358 / 0.0377 m^2/s; README "Accuracy versus time").  A
+convergence ladder must not mix the solve's error into the discretisation's, so its finer levels
+solve to the tolerance the dam break is measured at (1.15-1.2x the cost there)."""
 
 
 FISHWAY_MPS_D0 = {

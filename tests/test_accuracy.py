@@ -78,6 +78,29 @@ def test_every_fishway_level_is_one_its_scene_accepts():
             PoolMesh.of(load_scene(ROOT / c.scene, list(c.sets)).fishway, c.resolution)
 
 
+def test_fishway_levels_finer_than_the_scene_solve_the_ppe_tighter():
+    """The ladder's levels finer than the scene's d0 run at FINE_LEVEL_RTOL, the others (and the
+    options, beside the default run of the scene's d0) at the scene's own tolerance."""
+    from compare._accuracy import FINE_LEVEL_RTOL
+    from compare._sweep import ROOT, _mps_sets
+    from mps import load_scene
+
+    finer = set()
+    for c in plan(scenes=("plunging", "streaming")):
+        if c.group not in ("plunging", "streaming") or c.solver != "mps" or c.option:
+            continue
+        own = load_scene(ROOT / c.scene)
+        ran = load_scene(ROOT / c.scene, _mps_sets(c))
+        if c.resolution < own.geometry.d0:
+            finer.add(c.group)
+            assert ran.numerics.pressure.rtol == FINE_LEVEL_RTOL, c.label
+        else:
+            assert ran.numerics.pressure.rtol == own.numerics.pressure.rtol, c.label
+    assert finer == {"plunging", "streaming"}
+    # The quick sweep's levels are the scene's d0 and coarser: nothing changes there.
+    assert not any("rtol" in s for c in plan(quick=True) if not c.option for s in c.sets)
+
+
 def _tiny(option: str = "") -> Case:
     sets = (option,) if option else ()
     # a/5 for 0.08 s (T = 0.93: two measured points with the release shift too): well under a second.
