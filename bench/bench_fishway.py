@@ -52,6 +52,7 @@ def _run_once(name: str, end_time: float) -> dict:
     return {
         "scene": name,
         "turbulence": "laminar" if turb is None else turb.model,
+        "gradient": s.numerics.gradient,
         "gradient_correction": s.numerics.gradient_correction,
         "measured": time.strftime("%Y-%m-%d"),
         "simulated_s": sim.t,

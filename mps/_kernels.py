@@ -907,7 +907,7 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
         out[i, 1] = (sums[i, 5] * gx + sums[i, 6] * gy) / n0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, r_shell, n0_shell, out):
     """Corrected gradient plus a first-shell repulsion (this project; README "MPS numerics"):
 
@@ -929,65 +929,87 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
     0.4 rho g d0 on a still surface, whose particles sit d0/2 under it; zero in a jet whose
     neighbours are all at zero pressure).  Measured, README "MPS numerics": the still tank
     keeps under 0.013 m/s for 2 s, against 0.33 m/s without.
+
+    One branch-free pass over the pairs, as ``pressure_gradient``: both weights are zero beyond
+    their radius and for dummies, sum (p_j - p_i) v_ij = sum p_j v_ij - p_i sum v_ij, and p_hat is
+    reduced over the pressures' order keys (2x faster than two branching passes on the plunging
+    pool).
     """
     dim = 2.0
-    rs2 = r_shell * r_shell
+    r2_floor = (_R_FLOOR * re) ** 2
+    p_key = p.view(np.int64)
+    # Per particle: sum p_j v, sum v (x, y) with v = r_ij w / r^2; the GC sums (xx, xy, yy); the
+    # shell's sum r_ij w_s / r^2 (x, y), the repulsion per unit pre-stress; sum w_s p_j and sum w_s,
+    # the pressure interpolated at the particle's centre.
+    sums = np.empty((n_fluid, 11))
+    hat_bits = np.empty(n_fluid, np.int64)
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
-        p_hat = p[i]
-        for k in range(start[i], start[i + 1]):
-            j = nbr[k]
-            if j >= n_solve:
-                continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
-            if dx * dx + dy * dy < rs2 and p[j] < p_hat:
-                p_hat = p[j]
+        key_hat = _order_key(p_key[i])
         gx = 0.0
         gy = 0.0
-        sx = 0.0  # sum over the shell of r_ij w_s / r^2: the repulsion per unit pre-stress
-        sy = 0.0
-        pw = 0.0  # sum w_s p_j and sum w_s over the shell: the interpolated pressure
-        ws = 0.0
+        vx = 0.0
+        vy = 0.0
         mxx = 0.0
         mxy = 0.0
         myy = 0.0
+        sx = 0.0
+        sy = 0.0
+        pw = 0.0
+        ws = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve:
-                continue
+            jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weights are zeroed
             dx = pos[j, 0] + images[img[k], 0] - xi
             dy = pos[j, 1] + images[img[k], 1] - yi
-            r2 = dx * dx + dy * dy
-            if r2 < re * re:
-                r2 = max(r2, (_R_FLOOR * re) ** 2)
-                r = np.sqrt(r2)
-                w = weight(r, re)
-                f = (p[j] - p[i]) * w / r2
-                gx += f * dx
-                gy += f * dy
-                mxx += w * dx * dx / r2
-                mxy += w * dx * dy / r2
-                myy += w * dy * dy / r2
-                if r2 < rs2:
-                    w_s = weight(r, r_shell)
-                    sx += w_s * dx / r2
-                    sy += w_s * dy / r2
-                    pw += w_s * p[j]
-                    ws += w_s
-        bias = p[i] - p_hat
-        if p[i] == 0.0 and ws > 0.0:
+            r2 = max(dx * dx + dy * dy, r2_floor)
+            solved = 1.0 if j < n_solve else 0.0
+            r = np.sqrt(r2)
+            w = max(re / r - 1.0, 0.0) * solved  # zero beyond re
+            w_s = max(r_shell / r - 1.0, 0.0) * solved  # zero beyond the shell
+            pj = p[jj]
+            key_hat = min(key_hat, _order_key(p_key[jj]) if w_s > 0.0 else _KEY_MAX)
+            f = w / r2
+            gx += pj * f * dx
+            gy += pj * f * dy
+            vx += f * dx
+            vy += f * dy
+            mxx += f * dx * dx
+            mxy += f * dx * dy
+            myy += f * dy * dy
+            fs = w_s / r2
+            sx += fs * dx
+            sy += fs * dy
+            pw += w_s * pj
+            ws += w_s
+        hat_bits[i] = _order_key(key_hat)  # the key map is its own inverse: p_hat's bits
+        sums[i, 0] = gx
+        sums[i, 1] = gy
+        sums[i, 2] = vx
+        sums[i, 3] = vy
+        sums[i, 4] = mxx
+        sums[i, 5] = mxy
+        sums[i, 6] = myy
+        sums[i, 7] = sx
+        sums[i, 8] = sy
+        sums[i, 9] = pw
+        sums[i, 10] = ws
+    p_hat = hat_bits.view(np.float64)
+    for i in prange(n_fluid):
+        pi = p[i]
+        gx = sums[i, 0] - pi * sums[i, 2]
+        gy = sums[i, 1] - pi * sums[i, 3]
+        bias = pi - p_hat[i]
+        if pi == 0.0 and sums[i, 10] > 0.0:
             # Zero pressure (a free-surface row, or a clipped one): the pre-stress of the pressure
             # at the particle's centre, interpolated from its shell, which keeps the row from
             # pairing up; in a jet whose neighbours are all at zero pressure it is zero.
-            bias = pw / ws
+            bias = sums[i, 9] / sums[i, 10]
         bias = max(bias, 0.0)
-        bx = bias * sx
-        by = bias * sy
-        cxx, cxy, cyy = _correction_matrix(mxx, mxy, myy, n0)
-        out[i, 0] = (cxx * gx + cxy * gy) / n0 + dim * bx / n0_shell
-        out[i, 1] = (cxy * gx + cyy * gy) / n0 + dim * by / n0_shell
+        cxx, cxy, cyy = _correction_matrix(sums[i, 4], sums[i, 5], sums[i, 6], n0)
+        out[i, 0] = (cxx * gx + cxy * gy) / n0 + dim * bias * sums[i, 7] / n0_shell
+        out[i, 1] = (cxy * gx + cyy * gy) / n0 + dim * bias * sums[i, 8] / n0_shell
 
 
 @njit(cache=True, parallel=True)

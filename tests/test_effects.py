@@ -389,21 +389,22 @@ def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_func
     assert np.allclose(acc, by_choice[expect_wall_function], rtol=1e-10, atol=1e-10 * scale)
 
 
-@pytest.mark.parametrize("gradient_correction", [
-    pytest.param(True, id="fishway_numerics"),
-    pytest.param(False, id="uncorrected_gradient", marks=pytest.mark.xfail(strict=True, reason=(
+@pytest.mark.parametrize("uncorrected", [
+    pytest.param(False, id="fishway_numerics"),
+    pytest.param(True, id="uncorrected_gradient", marks=pytest.mark.xfail(strict=True, reason=(
         "known defect, measured 2026-12-14 (README 'The method'): without the gradient correction the "
         "channel settles at a depth-mean 0.45 m/s against the log law's 1.20 m/s; 85 % of the drag is "
         "a bulk drag of the pressure correction, 14 % the wall-function stress"))),
 ])
-def test_k_epsilon_open_channel_follows_the_log_law(gradient_correction):
+def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
     """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2, with
     the fishway scenes' numerics (scenes/plunging.toml): at equilibrium the wall stress is
     rho g_x H, u* = 0.05 m/s, and the smooth-wall log law (kappa 0.41, E 9.8, the wall function's)
     gives the depth mean u*/kappa (ln(E u* H / nu) - 1) = 1.20 m/s.  15 % allows for the wall
     function's y and the coarse depth (10 particles).  70 s is past the spin-up of both variants
     measured: uncorrected, the channel settles by 40 s (0.44-0.45 m/s from 40 to 60 s); with the
-    gradient correction it reaches 1.05-1.09 m/s at 60-70 s."""
+    gradient correction it reaches 1.05-1.09 m/s at 60-70 s.  The uncorrected variant is the
+    min-pressure form without GC (the plunging scene's 'corrected_shell' always takes GC)."""
     import tomllib
 
     from mps._validation import CHANNEL_DEPTH as H
@@ -412,7 +413,8 @@ def test_k_epsilon_open_channel_follows_the_log_law(gradient_correction):
 
     with open(ROOT / "scenes" / "plunging.toml", "rb") as fh:
         numerics = tomllib.load(fh)["numerics"]
-    numerics["gradient_correction"] = gradient_correction
+    if uncorrected:
+        numerics.update(gradient="min_pressure", gradient_correction=False)
     s = open_channel_scene(numerics)
     sim = Simulation(s)
     sim.run()

@@ -257,10 +257,13 @@ def test_fishway_numerics_are_quieter_than_the_standard_set():
     """The fishway scenes' numerics (re 3.1 d0, mixed source with the divergence weighted 0.5) were
     chosen because the seed's standard set (re 2.1 / 4.1 d0, density source 0.2) makes a still pool
     churn; this keeps that claim measured.  Measured at 1 s: 0.035 m/s against 0.111 m/s
-    before the scenes took GC; with it (2026-12-14) 0.025 against 0.067 m/s."""
+    before the scenes took GC; with it (2026-12-14) 0.025 against 0.067 m/s; with the plunging
+    scene's corrected_shell gradient (2026-12-15) 0.027 against 0.095 m/s (the standard set keeps
+    the min-pressure form; its constants with corrected_shell give 0.002 m/s at 1 s, 0.042 by 3 s)."""
     quiet, summary = _still_pool_rms()
     standard, _ = _still_pool_rms("numerics.re_number_density=2.1", "numerics.re_laplacian=4.1",
-                                  'numerics.source="density"', "numerics.source_relaxation=0.2")
+                                  'numerics.source="density"', "numerics.source_relaxation=0.2",
+                                  'numerics.gradient="min_pressure"')
     assert summary["ppe"]["failures"] == 0 and summary["diagnostics"]["nonfinite"] == 0
     assert quiet < 0.6 * standard, (quiet, standard)
     assert quiet < 0.05  # 5 % of sqrt(g h) = 0.0495 m/s for h = 0.10 m, rounded up

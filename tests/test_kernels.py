@@ -92,6 +92,53 @@ def test_shell_gradient_is_exact_inside_and_repels_a_close_neighbour():
     assert g[i, 1] == pytest.approx(-1000.0, rel=1e-9)  # GC keeps the linear part exact
 
 
+def _shell_gradient_by_the_formula(pos, p, n_fluid, n_solve, re, n0, r_s, n0_s):
+    """The 'corrected_shell' equation of ``K.pressure_gradient_shell``'s docstring, pair by pair in
+    plain Python over every other particle (no neighbour list; dummies, j >= n_solve, left out)."""
+    out = np.zeros((n_fluid, 2))
+    for i in range(n_fluid):
+        d = pos[:n_solve] - pos[i]
+        r = np.hypot(d[:, 0], d[:, 1])
+        r[i] = np.inf
+        inside, shell = r < re, r < r_s
+        w, w_s = re / r[inside] - 1.0, r_s / r[shell] - 1.0
+        m = (w[:, None, None] * d[inside, :, None] * d[inside, None, :] / r[inside, None, None] ** 2).sum(0) / n0
+        grad = ((p[:n_solve][inside] - p[i]) * w / r[inside] ** 2)[:, None] * d[inside]
+        c = np.linalg.inv(m) if np.linalg.det(m) > 0.1 / 4.0 else 2.0 * np.eye(2)
+        bias = p[i] - min(p[i], p[:n_solve][shell].min(initial=np.inf))
+        if p[i] == 0.0 and w_s.sum() > 0.0:
+            bias = (w_s * p[:n_solve][shell]).sum() / w_s.sum()
+        rep = max(bias, 0.0) * ((w_s / r[shell] ** 2)[:, None] * d[shell]).sum(0)
+        out[i] = c @ grad.sum(0) / n0 + 2.0 * rep / n0_s
+    return out
+
+
+def test_shell_gradient_matches_its_formula_on_a_disordered_cloud_with_a_free_surface():
+    """The kernel (one branch-free pass, order-key minimum) against the equation written out pair by
+    pair, on a jittered lattice with a zero-pressure top row (the free-surface pre-stress), a clipped
+    particle inside and a dummy row under the floor whose pressure must never be read."""
+    d0 = 0.01
+    rng = np.random.default_rng(7)
+    pos = lattice(12, d0) + rng.uniform(-0.2, 0.2, (144, 2)) * d0
+    order = np.argsort(pos[:, 1] < 1.2 * d0, kind="stable")  # the bottom row last: the dummies
+    pos = np.ascontiguousarray(pos[order])
+    n_solve = int((pos[:, 1] >= 1.2 * d0).sum())
+    p = 1000.0 * 9.81 * (pos[:, 1].max() - pos[:, 1]) + rng.uniform(0.0, 5.0, len(pos))
+    p[pos[:, 1] > pos[:, 1].max() - 0.5 * d0] = 0.0  # the free-surface row
+    p[40] = 0.0  # a clipped negative pressure inside
+    p[n_solve:] = np.nan  # a dummy's pressure is never read
+    nl = NeighbourList(cutoff=3.1 * d0, skin=0.3 * d0, n_rows=len(pos), n_moving=len(pos))
+    nl.build(pos)
+    n0, n0s = K.lattice_constants(3.1)[0], K.lattice_constants(1.5)[0]
+    n_fluid = n_solve - 20
+    g = np.empty((n_fluid, 2))
+    K.pressure_gradient_shell(pos, *nl.arrays, n_fluid, n_solve, p, 3.1 * d0, n0, 1.5 * d0, n0s, g)
+    expected = _shell_gradient_by_the_formula(pos, p, n_fluid, n_solve, 3.1 * d0, n0, 1.5 * d0, n0s)
+    # Round-off only: sums of ~30 terms of size rho g re in a different order.
+    assert np.allclose(g, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+    assert (p[:n_fluid] == 0.0).sum() >= 5  # the zero-pressure branch was exercised (11 here)
+
+
 def test_laplacian_of_quadratic_is_exact_inside():
     d0 = 0.01
     pos, nl, interior = _setup(d0)
