@@ -27,7 +27,25 @@ from mps import Simulation, load_scene  # noqa: E402
 A = 0.146  # m, column width in scenes/dam_break.toml
 
 
-def bench_level(across: int, steps: int, solver: str | None = None) -> dict:
+def bench_level(across: int, steps: int, solver: str | None = None, repeats: int = 1) -> dict:
+    """One level's figures from ``repeats`` runs back to back (``median_run``)."""
+    return median_run([_one_level_run(across, steps, solver) for _ in range(max(1, repeats))])
+
+
+def median_run(runs: list[dict]) -> dict:
+    """Runs of one level from the same initial state (the same steps and iterations each time; only
+    the wall time differs): the run with the median wall time, with every run's ms per step.  The
+    machine's memory speed drifts by tens of percent within minutes (README "Speed"), and the
+    largest level, whose matrix streams from memory, feels it most: one run per level moved the
+    cost growth from 1.36x to 1.71x between two runs of the whole bench."""
+    runs = sorted(runs, key=lambda r: r["wall_s"])
+    out = dict(runs[len(runs) // 2])
+    out["repeats"] = len(runs)
+    out["ms_per_step_runs"] = [r["ms_per_step"] for r in runs]
+    return out
+
+
+def _one_level_run(across: int, steps: int, solver: str | None) -> dict:
     sets = [f"geometry.d0={A / across!r}", "run.frames=false"]
     if solver:
         sets.append(f"numerics.pressure.solver={solver!r}")
@@ -85,16 +103,28 @@ def main(argv=None) -> int:
                     help="particles across the column width a")
     ap.add_argument("--steps", type=int, default=None,
                     help="steps per level (default: 300 below 1k particles, fewer as levels grow)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="sweeps over the levels; each level's median run is reported (default 3)")
     ap.add_argument("--solver", default=None,
                     help="a registered pressure solver other than the scene's: written under "
                          "mps_dam_break_solvers.<name>, the main figures are left as they are")
     args = ap.parse_args(argv)
+    # The repeats sweep all levels in turn, so that each level's median spans the whole bench's
+    # time and a slow spell of the machine does not land on one level alone.
+    runs: dict[int, list[dict]] = {n: [] for n in args.levels}
+    for k in range(max(1, args.repeats)):
+        for n in args.levels:
+            steps = args.steps or (300 if n <= 16 else 150 if n <= 50 else 60 if n <= 100 else 20)
+            r = _one_level_run(n, steps, args.solver)
+            runs[n].append(r)
+            print(f"  sweep {k + 1}/{args.repeats}: {r['solved_particles']} particles {r['ms_per_step']:.2f} ms/step",
+                  flush=True)
     rows = []
     for n in args.levels:
-        steps = args.steps or (300 if n <= 16 else 150 if n <= 50 else 60 if n <= 100 else 20)
-        r = bench_level(n, steps, args.solver)
+        r = median_run(runs[n])
         rows.append(r)
-        print(f"{r['solved_particles']:7d} particles  {r['ms_per_step']:8.2f} ms/step  "
+        print(f"{r['solved_particles']:7d} particles  {r['ms_per_step']:8.2f} ms/step "
+              f"({' / '.join(f'{m:.2f}' for m in r['ms_per_step_runs'])})  "
               f"{r['particle_steps_per_second'] / 1e3:7.0f} k particle-steps/s  "
               f"PPE {r['ppe_mean_iterations']:5.1f} it ({100 * r['time_share']['ppe_solve']:.0f} % solve, "
               f"{100 * r['time_share']['ppe_assembly']:.0f} % assembly, "
@@ -110,7 +140,8 @@ def main(argv=None) -> int:
         print(f"written {out} (mps_dam_break_solvers.{args.solver})")
         return 0
     existing["mps_dam_break"] = {
-        "what": "first steps of the MPS dam break from rest, per resolution; see bench/bench_dam_break.py",
+        "what": "first steps of the MPS dam break from rest, per resolution, the median of `repeats` runs; "
+                "see bench/bench_dam_break.py",
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
         "numba_threads": numba.get_num_threads(),
         "levels": rows,

@@ -70,23 +70,45 @@ class ReusedSetup(Solver):
     """Book-keeping for a preconditioner set up once and reused over steps: the matrix changes a
     little each step while its size stays fixed, so a stale set-up is still a symmetric positive
     definite preconditioner and CG stays exact.  It is set up again when the size changes, after
-    ``max_age`` solves, or when the iterations more than double those right after the set-up."""
+    ``max_age`` solves, or once the iterations have grown: the mean of the last ``window`` solves
+    above the mean of the first ``baseline`` solves after the set-up by more than ``growth`` of it
+    plus one iteration.
+
+    Why the growth rule (2026-12-15; until then: more than double the first solve's count plus 4):
+    the matrix drifts as the water loads up, and a stale coarse matrix pays for it.  On the dam
+    break at 112k rows the two-level CG goes from 21 iterations a solve after a set-up to 31-34
+    fifteen steps later, and stayed there until ``max_age``; a jittered lattice compressed by 2 %
+    does the same to a stale set-up (``test_reused_setup_is_renewed_once_the_iterations_grow``:
+    31 against 22 fresh).  With the rule, over the bench's 20 steps at 112k: 21.9 iterations a solve
+    instead of 25.1, for one set-up more (about 42 ms, nine iterations' worth).  Smaller systems
+    barely notice: the a/40 dam break 213 -> 237 set-ups in 4 600 solves (19.2 -> 18.8 iterations),
+    the plunging pool over 4 s 257 -> 268 in 5 900 (9.0 iterations either way).
+    """
 
     max_age = 25
+    growth = 0.2
+    window = 3
+    baseline = 2
 
     def __init__(self):
         self.size = None
         self.age = 0
-        self.fresh_iterations = 0
-        self.last_iterations = 0
+        self.since_setup: list[int] = []
         self.setups = 0
 
     def reset(self) -> None:
         self.size = None
 
+    def iterations_have_grown(self) -> bool:
+        h = self.since_setup
+        if len(h) < self.baseline + self.window:
+            return False
+        base = sum(h[: self.baseline]) / self.baseline
+        recent = sum(h[-self.window:]) / self.window
+        return recent > (1.0 + self.growth) * base + 1.0
+
     def needs_setup(self, size: int) -> bool:
-        return (self.size != size or self.age >= self.max_age
-                or self.last_iterations > 2 * self.fresh_iterations + 4)
+        return self.size != size or self.age >= self.max_age or self.iterations_have_grown()
 
     def set_up(self, size: int) -> None:
         self.size, self.age = size, 0
@@ -94,9 +116,9 @@ class ReusedSetup(Solver):
 
     def record(self, iterations: int, fresh: bool) -> int:
         self.age += 1
-        self.last_iterations = iterations
         if fresh:
-            self.fresh_iterations = iterations
+            self.since_setup = []
+        self.since_setup.append(iterations)
         return iterations
 
 

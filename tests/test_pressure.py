@@ -8,13 +8,16 @@ import pytest
 from mps import PRESSURE_SOLVERS
 from mps import _kernels as K
 from mps._neighbours import NeighbourList
-from mps._pressure import solve_pressure
+from mps._pressure import ReusedSetup, make_solver, solve_pressure
 
 
-def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05):
+def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05, squeeze=1.0):
+    """The PPE of a jittered n x n lattice (free surface all round); ``squeeze`` < 1 compresses it
+    vertically, as a water column loading up."""
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     rng = np.random.default_rng(seed)
     pos = (np.column_stack([i.ravel(), j.ravel()]) + 0.5) * d0 + rng.normal(scale=jitter * d0, size=(n * n, 2))
+    pos[:, 1] *= squeeze
     pos = np.ascontiguousarray(pos)
     nl = NeighbourList(cutoff=4.1 * d0, skin=0.5 * d0, n_rows=len(pos), n_moving=len(pos))
     nl.build(pos)
@@ -74,6 +77,25 @@ def test_two_level_iterations_do_not_grow_with_size(name):
     assert counts["pcg_jacobi", 120] >= 3 * counts["pcg_jacobi", 24], counts
     assert counts[name, 120] <= 1.5 * counts[name, 24], counts
     assert counts[name, 120] < counts["pcg_jacobi", 120] / 3, counts
+
+
+@pytest.mark.parametrize("name", sorted(n for n, c in PRESSURE_SOLVERS.items() if issubclass(c, ReusedSetup)))
+def test_reused_setup_is_renewed_once_the_iterations_grow(name):
+    """A set-up reused while the matrix drifts: the lattice compressed by 2 % makes the stale
+    set-up need more iterations than a fresh one (n = 40, rtol 1e-8; measured first stale solve
+    against fresh: AMG 51 / 7, two-level 31 / 22, smoothed two-level 17 / 10), and the growth rule
+    sets it up again within three solves instead of keeping it for ``max_age`` solves (the rule
+    before, double plus four, kept both two-level ones)."""
+    (s1, pos1), (s2, pos2) = ((ppe_system(n=40, squeeze=q)[:2]) for q in (1.0, 0.98))
+    solver = make_solver(name)
+    for _ in range(4):
+        assert solve_pressure(solver, *s1, np.zeros_like(s1[3]), 1e-8, 5000, pos=pos1, d0=0.01).converged
+    stale = [solve_pressure(solver, *s2, np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
+             for _ in range(5)]
+    fresh = solve_pressure(make_solver(name), *s2, np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
+    assert stale[0] > (1 + solver.growth) * fresh + 1, (stale, fresh)  # the drift costs the stale set-up
+    assert solver.setups == 2, (stale, fresh)
+    assert stale[3:] == [fresh, fresh], (stale, fresh)  # renewed by the third solve: a fresh set-up's count
 
 
 @pytest.mark.parametrize("blocks", [1, 2, 3])
