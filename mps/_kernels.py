@@ -912,36 +912,46 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
     """Corrected gradient plus a first-shell repulsion (this project; README "MPS numerics"):
 
         <grad p>_i = C_i (1/n0) sum_{r < re} (p_j - p_i) r_ij w / r^2
-                     + (d/n0_s) sum_{r < r_s} (p_i - p_hat_i) r_ij w_s / r^2,
+                     + (d/n0_s) sum_{r < r_s} tau_ij r_ij w_s / r^2,
 
-    C_i the GC matrix of Khayyer & Gotoh (2011) (d I where it is near-singular), w_s = r_s/r - 1 and
-    p_hat_i = min(p_i, p_j within r_s).  The first term is exact for linear fields on any support;
-    the second is Koshizuka's always-repulsive term, restricted to the first neighbour shell
-    (r_s = 1.5 d0).  Why: the repulsive term is a pre-stress of size p_i - p_hat_i (about k rho g d0
-    in still water, k the rows within its radius), and a pre-stressed square lattice is unstable
-    to its rows sliding past each other when the transverse sum
-    S = sum_{odd columns} d/dy (y w_s / r^2) is positive: S = +0.72 at 2.1 d0 (growth
-    sqrt(0.88 g/d0), measured by ``python -m mps stability``) but -0.06 at 1.5 d0, where the
-    repulsion holds the lattice instead.  A particle at zero pressure (the free surface's
-    Dirichlet rows; a clipped negative pressure) would get no repulsion in the standard form
-    (p_hat_i = p_i = 0), and a free-surface row with none pairs up: it takes as its pre-stress
-    the pressure at its centre interpolated from its shell, sum w_s p_j / sum w_s (about
-    0.4 rho g d0 on a still surface, whose particles sit d0/2 under it; zero in a jet whose
-    neighbours are all at zero pressure).  Measured, README "MPS numerics": the still tank
-    keeps under 0.013 m/s for 2 s, against 0.33 m/s without.
+    C_i the GC matrix of Khayyer & Gotoh (2011) (d I where it is near-singular), w_s = r_s/r - 1,
+    the pre-stress tau_i = p_i - p_hat_i with p_hat_i = min(p_i, p_j within r_s), and for a pair
+    tau_ij = (tau_i + tau_j)/2 between fluid particles, tau_i against a wall.  The first term is
+    exact for linear fields on any support; the second is Koshizuka's always-repulsive term,
+    restricted to the first neighbour shell (r_s = 1.5 d0).  Why the shell: the repulsive term
+    is a pre-stress of size p_i - p_hat_i (about k rho g d0 in still water, k the rows within its
+    radius), and a pre-stressed square lattice is unstable to its rows sliding past each other
+    when the transverse sum S = sum_{odd columns} d/dy (y w_s / r^2) is positive: S = +0.72 at
+    2.1 d0 (growth sqrt(0.88 g/d0), measured by ``python -m mps stability``) but -0.06 at 1.5 d0,
+    where the repulsion holds the lattice instead.  A particle at zero pressure (the free
+    surface's Dirichlet rows; a clipped negative pressure) would get no repulsion in the standard
+    form (p_hat_i = p_i = 0), and a free-surface row with none pairs up: it takes as its
+    pre-stress the pressure at its centre interpolated from its shell, sum w_s p_j / sum w_s
+    (about 0.4 rho g d0 on a still surface, whose particles sit d0/2 under it; zero in a jet whose
+    neighbours are all at zero pressure).
 
-    One branch-free pass over the pairs, as ``pressure_gradient``: both weights are zero beyond
-    their radius and for dummies, sum (p_j - p_i) v_ij = sum p_j v_ij - p_i sum v_ij, and p_hat is
-    reduced over the pressures' order keys (2x faster than two branching passes on the plunging
-    pool).
+    Why the pair pre-stress (2026-12-15, later): with each particle's own tau_i the pair forces
+    are not equal and opposite where tau changes, at the surface row (0.4 rho g d0 over about
+    rho g d0 under it), and the force on i then depends on j's position unlike the force on j
+    on i's: a circulatory stiffness, which does work on a gravity wave.  Measured on the still
+    layer's growing wave (the probe's mode, its power split by term; README "MPS numerics"):
+    the shell term fed it 3.2 and the GC term 1.1 of the 3.5 per unit energy per second that
+    make its growth of 1.79 1/s.  With tau_ij the still tank rests for 12 s (max 0.015 m/s,
+    against 0.36 m/s by 5 s), and the pair forces between fluid particles cancel (momentum).
+
+    Two passes over the pairs: the first takes p_hat_i and the interpolated pressure (so tau_i),
+    the GC sums and the shell's sums per unit pre-stress; the second adds sum tau_j v_ij over the
+    fluid shell (255 us a call on the plunging pool at 10 mm, 2 threads, against 164 us for the one
+    pass of the particle's own pre-stress).  Branch-free in the pairs, as ``pressure_gradient``: the
+    weights are zero beyond their radius and for dummies, sum (p_j - p_i) v_ij = sum p_j v_ij -
+    p_i sum v_ij, and p_hat is reduced over the pressures' order keys.
     """
     dim = 2.0
     r2_floor = (_R_FLOOR * re) ** 2
     p_key = p.view(np.int64)
     # Per particle: sum p_j v, sum v (x, y) with v = r_ij w / r^2; the GC sums (xx, xy, yy); the
-    # shell's sum r_ij w_s / r^2 (x, y), the repulsion per unit pre-stress; sum w_s p_j and sum w_s,
-    # the pressure interpolated at the particle's centre.
-    sums = np.empty((n_fluid, 11))
+    # shell's sums of r_ij w_s / r^2 (x, y) over every solved neighbour and over fluid ones.
+    sums = np.empty((n_fluid, 13))
     hat_bits = np.empty(n_fluid, np.int64)
     for i in prange(n_fluid):
         xi = pos[i, 0]
@@ -956,6 +966,8 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
         myy = 0.0
         sx = 0.0
         sy = 0.0
+        fx = 0.0
+        fy = 0.0
         pw = 0.0
         ws = 0.0
         for k in range(start[i], start[i + 1]):
@@ -965,6 +977,7 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
             dy = pos[j, 1] + images[img[k], 1] - yi
             r2 = max(dx * dx + dy * dy, r2_floor)
             solved = 1.0 if j < n_solve else 0.0
+            fluid = 1.0 if j < n_fluid else 0.0
             r = np.sqrt(r2)
             w = max(re / r - 1.0, 0.0) * solved  # zero beyond re
             w_s = max(r_shell / r - 1.0, 0.0) * solved  # zero beyond the shell
@@ -981,6 +994,8 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
             fs = w_s / r2
             sx += fs * dx
             sy += fs * dy
+            fx += fluid * fs * dx
+            fy += fluid * fs * dy
             pw += w_s * pj
             ws += w_s
         hat_bits[i] = _order_key(key_hat)  # the key map is its own inverse: p_hat's bits
@@ -993,23 +1008,45 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
         sums[i, 6] = myy
         sums[i, 7] = sx
         sums[i, 8] = sy
-        sums[i, 9] = pw
-        sums[i, 10] = ws
+        sums[i, 9] = fx
+        sums[i, 10] = fy
+        sums[i, 11] = pw
+        sums[i, 12] = ws
     p_hat = hat_bits.view(np.float64)
+    tau = np.empty(n_fluid)
     for i in prange(n_fluid):
-        pi = p[i]
-        gx = sums[i, 0] - pi * sums[i, 2]
-        gy = sums[i, 1] - pi * sums[i, 3]
-        bias = pi - p_hat[i]
-        if pi == 0.0 and sums[i, 10] > 0.0:
+        bias = p[i] - p_hat[i]
+        if p[i] == 0.0 and sums[i, 12] > 0.0:
             # Zero pressure (a free-surface row, or a clipped one): the pre-stress of the pressure
             # at the particle's centre, interpolated from its shell, which keeps the row from
             # pairing up; in a jet whose neighbours are all at zero pressure it is zero.
-            bias = sums[i, 9] / sums[i, 10]
-        bias = max(bias, 0.0)
+            bias = sums[i, 11] / sums[i, 12]
+        tau[i] = max(bias, 0.0)
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        tx = 0.0
+        ty = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            jf = min(j, n_fluid - 1)
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            r2 = max(dx * dx + dy * dy, r2_floor)
+            fluid = 1.0 if j < n_fluid else 0.0
+            fs = tau[jf] * fluid * max(r_shell / np.sqrt(r2) - 1.0, 0.0) / r2
+            tx += fs * dx
+            ty += fs * dy
+        pi = p[i]
+        gx = sums[i, 0] - pi * sums[i, 2]
+        gy = sums[i, 1] - pi * sums[i, 3]
+        t = tau[i]
+        # sum tau_ij v_ij = tau_i (sum over all - sum over fluid / 2) + (sum tau_j v over fluid) / 2
+        shx = t * (sums[i, 7] - 0.5 * sums[i, 9]) + 0.5 * tx
+        shy = t * (sums[i, 8] - 0.5 * sums[i, 10]) + 0.5 * ty
         cxx, cxy, cyy = _correction_matrix(sums[i, 4], sums[i, 5], sums[i, 6], n0)
-        out[i, 0] = (cxx * gx + cxy * gy) / n0 + dim * bias * sums[i, 7] / n0_shell
-        out[i, 1] = (cxy * gx + cyy * gy) / n0 + dim * bias * sums[i, 8] / n0_shell
+        out[i, 0] = (cxx * gx + cxy * gy) / n0 + dim * shx / n0_shell
+        out[i, 1] = (cxy * gx + cyy * gy) / n0 + dim * shy / n0_shell
 
 
 @njit(cache=True, parallel=True)

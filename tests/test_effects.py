@@ -258,12 +258,16 @@ def _still_pool_k(*over) -> float:
 
 
 def test_strain_filter_keeps_particle_noise_from_producing_k():
-    """In still water every k the closure makes comes from the particle-scale velocity noise.
-    Measured at 2 s: 1.4e-3 m^2/s^2 from the raw velocities, 1.2e-4 with the strain of the velocity
-    smoothed over 3.1 d0 (0.09 of it); the bound 0.3 leaves 3x room and fails a filter that does
-    nothing.  The raw k must exceed its seed value 1e-4 many times over, or the test says nothing."""
-    raw = _still_pool_k()
-    filtered = _still_pool_k("effects.turbulence.strain_filter=3.1")
+    """In still water every k the closure makes comes from the particle-scale velocity noise, so
+    the pool runs the min-pressure gradient, the noisier one (the plunging scene's
+    'corrected_shell' with the pair pre-stress keeps that pool so still that its raw k, 1.4e-4
+    m^2/s^2 at 2 s, hardly leaves the seed value 1e-4 and the test would say nothing).  Measured
+    at 2 s (2026-12-15): 7.1e-4 m^2/s^2 from the raw velocities, 1.1e-4 with the strain of the
+    velocity smoothed over 3.1 d0 (0.15 of it); the bound 0.3 leaves 2x room and fails a filter
+    that does nothing.  The raw k must exceed its seed value 1e-4 several times over."""
+    noisy = 'numerics.gradient="min_pressure"'
+    raw = _still_pool_k(noisy)
+    filtered = _still_pool_k(noisy, "effects.turbulence.strain_filter=3.1")
     assert raw > 5 * 1.0e-4
     assert filtered < 0.3 * raw
 

@@ -92,31 +92,47 @@ def test_shell_gradient_is_exact_inside_and_repels_a_close_neighbour():
     assert g[i, 1] == pytest.approx(-1000.0, rel=1e-9)  # GC keeps the linear part exact
 
 
+def _shell_pre_stress(pos, p, i, n_solve, r_s):
+    """tau_i of the docstring: p_i - p_hat_i, or the shell-interpolated pressure at zero pressure."""
+    d = pos[:n_solve] - pos[i]
+    r = np.hypot(d[:, 0], d[:, 1])
+    r[i] = np.inf
+    shell = r < r_s
+    w_s = r_s / r[shell] - 1.0
+    bias = p[i] - min(p[i], p[:n_solve][shell].min(initial=np.inf))
+    if p[i] == 0.0 and w_s.sum() > 0.0:
+        bias = (w_s * p[:n_solve][shell]).sum() / w_s.sum()
+    return max(bias, 0.0)
+
+
 def _shell_gradient_by_the_formula(pos, p, n_fluid, n_solve, re, n0, r_s, n0_s):
     """The 'corrected_shell' equation of ``K.pressure_gradient_shell``'s docstring, pair by pair in
-    plain Python over every other particle (no neighbour list; dummies, j >= n_solve, left out)."""
+    plain Python over every other particle (no neighbour list; dummies, j >= n_solve, left out):
+    the pair pre-stress (tau_i + tau_j)/2 between fluid particles, tau_i against a wall."""
+    tau = np.array([_shell_pre_stress(pos, p, i, n_solve, r_s) for i in range(n_fluid)])
     out = np.zeros((n_fluid, 2))
     for i in range(n_fluid):
         d = pos[:n_solve] - pos[i]
         r = np.hypot(d[:, 0], d[:, 1])
         r[i] = np.inf
-        inside, shell = r < re, r < r_s
-        w, w_s = re / r[inside] - 1.0, r_s / r[shell] - 1.0
+        inside = r < re
+        w = re / r[inside] - 1.0
         m = (w[:, None, None] * d[inside, :, None] * d[inside, None, :] / r[inside, None, None] ** 2).sum(0) / n0
         grad = ((p[:n_solve][inside] - p[i]) * w / r[inside] ** 2)[:, None] * d[inside]
         c = np.linalg.inv(m) if np.linalg.det(m) > 0.1 / 4.0 else 2.0 * np.eye(2)
-        bias = p[i] - min(p[i], p[:n_solve][shell].min(initial=np.inf))
-        if p[i] == 0.0 and w_s.sum() > 0.0:
-            bias = (w_s * p[:n_solve][shell]).sum() / w_s.sum()
-        rep = max(bias, 0.0) * ((w_s / r[shell] ** 2)[:, None] * d[shell]).sum(0)
+        rep = np.zeros(2)
+        for j in np.flatnonzero(r < r_s):
+            t = 0.5 * (tau[i] + tau[j]) if j < n_fluid else tau[i]
+            rep += t * (r_s / r[j] - 1.0) / r[j] ** 2 * d[j]
         out[i] = c @ grad.sum(0) / n0 + 2.0 * rep / n0_s
     return out
 
 
 def test_shell_gradient_matches_its_formula_on_a_disordered_cloud_with_a_free_surface():
-    """The kernel (one branch-free pass, order-key minimum) against the equation written out pair by
-    pair, on a jittered lattice with a zero-pressure top row (the free-surface pre-stress), a clipped
-    particle inside and a dummy row under the floor whose pressure must never be read."""
+    """The kernel (two branch-free passes, order-key minimum) against the equation written out pair
+    by pair, on a jittered lattice with a zero-pressure top row (the free-surface pre-stress), a
+    clipped particle inside, wall rows (the own pre-stress) and a dummy row under the floor whose
+    pressure must never be read."""
     d0 = 0.01
     rng = np.random.default_rng(7)
     pos = lattice(12, d0) + rng.uniform(-0.2, 0.2, (144, 2)) * d0
@@ -137,6 +153,27 @@ def test_shell_gradient_matches_its_formula_on_a_disordered_cloud_with_a_free_su
     # Round-off only: sums of ~30 terms of size rho g re in a different order.
     assert np.allclose(g, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     assert (p[:n_fluid] == 0.0).sum() >= 5  # the zero-pressure branch was exercised (11 here)
+
+
+def test_shell_repulsion_between_fluid_particles_conserves_momentum():
+    """The shell term's pair forces between fluid particles are equal and opposite (the pair
+    pre-stress), so with no walls and no GC term (a uniform pressure makes it vanish) the total
+    force is zero: the repulsion moves particles apart without pushing the water as a whole."""
+    d0 = 0.01
+    rng = np.random.default_rng(3)
+    pos = np.ascontiguousarray(lattice(10, d0) + rng.uniform(-0.25, 0.25, (100, 2)) * d0)
+    # A uniform pressure plus a smooth one: pre-stresses differ from particle to particle.
+    p = 500.0 + 2000.0 * np.sin(pos[:, 0] / (3 * d0)) ** 2 + rng.uniform(0.0, 50.0, len(pos))
+    nl = NeighbourList(cutoff=3.1 * d0, skin=0.3 * d0, n_rows=len(pos), n_moving=len(pos))
+    nl.build(pos)
+    n0, n0s = K.lattice_constants(3.1)[0], K.lattice_constants(1.5)[0]
+    full, gc = np.empty((100, 2)), np.empty((100, 2))
+    K.pressure_gradient_shell(pos, *nl.arrays, 100, 100, p, 3.1 * d0, n0, 1.5 * d0, n0s, full)
+    K.pressure_gradient_shell(pos, *nl.arrays, 100, 100, p, 3.1 * d0, n0, 1e-12, n0s, gc)  # no shell
+    shell = full - gc
+    # Round-off: 100 particles' forces of size tau / d0 summed; each is far from zero.
+    assert np.abs(shell).max() > 1e3
+    assert np.allclose(shell.sum(axis=0), 0.0, atol=1e-9 * np.abs(shell).sum())
 
 
 def test_laplacian_of_quadratic_is_exact_inside():

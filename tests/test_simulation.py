@@ -115,19 +115,26 @@ _STILL_TANK_DEFECTS = {
 @pytest.mark.parametrize("gradient", _every_gradient(_STILL_TANK_DEFECTS, strict=True))
 def test_still_tank_stays_at_rest_for_two_seconds(gradient):
     """Every registered gradient on the still tank for 2 s (strict xfails: the known defects fail
-    loudly once fixed).  'corrected_shell' holds it: max 0.013 m/s at 2 s (README "MPS numerics")."""
+    loudly once fixed).  'corrected_shell' holds it: max 0.005 m/s at 2 s (README "MPS numerics")."""
     sim, summary = _still_tank(2.0, f"numerics.gradient={gradient!r}")
     assert max(r["max_speed"] for r in sim.rows) < 0.05 * math.sqrt(9.81 * 0.2)
     assert summary["ppe"]["failures"] == 0 and summary["max_wall_penetrations"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect, measured: with 'corrected_shell' the tank's sloshing and short surface waves are "
-    "anti-damped (python -m mps stability: 1.84 1/s at 7.7 rad/s, 1.0-1.1 1/s at 23-32 rad/s); the "
-    "tank churns from 2.5 s (max 0.09 m/s at 3 s, 0.33 m/s by 4.5 s)"))
 def test_still_tank_stays_at_rest_for_five_seconds_with_the_corrected_shell_gradient():
-    sim, _ = _still_tank(5.0, 'numerics.gradient="corrected_shell"')
+    """Until 2026-12-15 a strict xfail: with each particle's own pre-stress in the shell term the
+    tank's waves were anti-damped (python -m mps stability: 1.84 1/s at 7.7 rad/s) and it churned
+    from 2.5 s (0.09 m/s at 3 s, 0.33 m/s by 4.5 s).  With the pair pre-stress: max 0.008 m/s at
+    5 s, 0.015 m/s at 12 s (README "MPS numerics")."""
+    sim, summary = _still_tank(5.0, 'numerics.gradient="corrected_shell"')
+    # 5 % of sqrt(g h), as the two-second test.
     assert max(r["max_speed"] for r in sim.rows) < 0.05 * math.sqrt(9.81 * 0.2)
+    # The surface row's weight is carried by the shell's pair repulsion, so the pressure under it
+    # reads about rho g d0 low: rho g d0 / rho g h = 0.05 for the layers' error (measured 0.045)
+    # and 2 d0 / h = 0.1 for the mean over the depth (measured 0.922).
+    last = sim.rows[-1]
+    assert last["hydrostatic_error"] < 0.06 and last["mean_pressure_ratio"] > 0.9
+    assert summary["ppe"]["failures"] == 0 and summary["max_wall_penetrations"] == 0
 
 
 def test_run_directory_outputs(tmp_path):

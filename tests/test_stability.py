@@ -62,15 +62,30 @@ def test_growth_rate_scales_as_one_over_root_d0():
 
 def test_corrected_shell_gradient_holds_the_lattice():
     """The 'corrected_shell' gradient confines the repulsion to the first shell (S < 0 there): no
-    mode grows without turning, and what is left is a slow growth of the layer's longest surface
-    waves (measured 3.95 1/s at 24.3 rad/s, the 0.1 m wave's sqrt(2 pi g / L) = 24.8)."""
+    mode grows without turning (measured 0.24 1/s, against 29 for the standard gradient).
+
+    What else the probe reports for this gradient is not asserted: its step is not differentiable
+    at the settled lattice (the pre-stress takes a minimum over neighbours whose pressures are
+    equal row by row), and its central differences average the two one-sided derivatives, which
+    disagree (2026-12-15: with the particle's own pre-stress, central 1.79 1/s at 28 rad/s,
+    forward 9.3, backward 18.4; with the pair pre-stress central 6.45 at 78 rad/s, forward 60,
+    backward 33).  The time runs decide (``test_short_still_layer_stays_at_rest_for_eight_seconds``:
+    the pair pre-stress's 6.45 1/s would take round-off to metres per second by 6 s)."""
     report = probe(_layer())
-    standard = lattice_shear_growth_rate(2.1, G, D0)
     # The lattice shear modes (turning slower than 1 rad/s) grow below 1 1/s (measured 0.24) against
     # 29 with the standard gradient.
     assert all(m.growth_rate < 1.0 for m in report.modes if m.frequency < 1.0), report.lines()
-    # Whatever grows at all grows at least 5 times slower than the standard shear (3.95 vs 28.7).
-    assert report.growth_rate < standard / 5, report.lines()
+
+
+def test_short_still_layer_stays_at_rest_for_eight_seconds():
+    """The probe's 0.1 m layer in time, 8 s: with the shell's pair pre-stress it stays at rest
+    (measured max 0.0005 m/s), where the particle's own pre-stress let its 0.1 m wave grow at about
+    1.8 1/s (README "MPS numerics")."""
+    sim = Simulation(_layer("run.end_time=8.0", "run.output_interval=0.5", "run.frames=false"))
+    summary = sim.run()
+    # 5 % of sqrt(g h), the still tank's bound.
+    assert max(r["max_speed"] for r in sim.rows) < 0.05 * math.sqrt(G * 0.2)
+    assert summary["ppe"]["failures"] == 0
 
 
 def test_still_layer_stays_at_rest_with_the_corrected_shell_gradient():
