@@ -233,7 +233,8 @@ def test_still_pool_below_the_crest_never_reaches_it(still_pool):
 
 
 @pytest.mark.xfail(strict=True, reason="known defect (README 'MPS numerics'): particle-scale velocity "
-                   "noise at d0 = 0.02 m reaches 0.1-0.26 m/s max within 1.5 s")
+                   "noise at d0 = 0.02 m (five rows deep) reaches 0.13 m/s max within 1.5 s with the "
+                   "shell's pair pre-stress (0.26 m/s with the own one); at d0 = 0.01 m 0.041 m/s at 3 s")
 def test_still_pool_stays_at_rest(still_pool):
     """The seed's still pool must stay still: spurious speeds within 5 % of sqrt(g h), the level
     at mid-pool within one lattice row."""
@@ -259,7 +260,8 @@ def test_fishway_numerics_are_quieter_than_the_standard_set():
     churn; this keeps that claim measured.  Measured at 1 s: 0.035 m/s against 0.111 m/s
     before the scenes took GC; with it (2026-12-14) 0.025 against 0.067 m/s; with the plunging
     scene's corrected_shell gradient (2026-12-15) 0.027 against 0.095 m/s (the standard set keeps
-    the min-pressure form; its constants with corrected_shell give 0.002 m/s at 1 s, 0.042 by 3 s)."""
+    the min-pressure form; its constants with corrected_shell give 0.002 m/s at 1 s, 0.042 by 3 s);
+    with the shell's pair pre-stress (2026-12-15, later) 0.015 against 0.095 m/s."""
     quiet, summary = _still_pool_rms()
     standard, _ = _still_pool_rms("numerics.re_number_density=2.1", "numerics.re_laplacian=4.1",
                                   'numerics.source="density"', "numerics.source_relaxation=0.2",
@@ -267,6 +269,16 @@ def test_fishway_numerics_are_quieter_than_the_standard_set():
     assert summary["ppe"]["failures"] == 0 and summary["diagnostics"]["nonfinite"] == 0
     assert quiet < 0.6 * standard, (quiet, standard)
     assert quiet < 0.05  # 5 % of sqrt(g h) = 0.0495 m/s for h = 0.10 m, rounded up
+
+
+def test_still_fishway_pool_stays_quiet_for_three_seconds():
+    """The plunging scene's numerics hold a still pool for 3 s (d0 = 0.01 m): rms speed measured
+    0.013 m/s with the shell's pair pre-stress, against 0.069-0.079 with the particle's own
+    pre-stress and 0.048 with the min-pressure gradient (README "MPS numerics").  The bound,
+    0.025 m/s (half of 5 % of sqrt(g h) for h = 0.10 m), fails both of those."""
+    rms, summary = _still_pool_rms("run.end_time=3.0")
+    assert summary["ppe"]["failures"] == 0 and summary["diagnostics"]["nonfinite"] == 0
+    assert rms < 0.025, rms
 
 
 def test_divergence_weight_outside_its_range_names_the_key():
