@@ -17,7 +17,7 @@ def _stability(args) -> int:
 
     from ._output import write_json
     from ._simulation import SimulationError
-    from ._stability import probe
+    from ._stability import budget_lines, energy_budget, probe
 
     try:
         scene = load_scene(args.scene, args.overrides)
@@ -28,10 +28,18 @@ def _stability(args) -> int:
                 bar.total = n
                 bar.update(k - bar.n)
 
-            report = probe(scene, settle_steps=args.settle_steps, n_modes=args.modes, progress=tick)
+            if args.budget is not None:
+                budget = energy_budget(scene, mode=args.budget, settle_steps=args.settle_steps, progress=tick)
+            else:
+                report = probe(scene, settle_steps=args.settle_steps, n_modes=args.modes, progress=tick)
     except (SceneError, SimulationError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if args.budget is not None:
+        print("\n".join(budget_lines(budget)))
+        if args.out:
+            write_json(Path(args.out), budget)
+        return 0
     print("\n".join(report.lines()))
     if args.out:
         write_json(Path(args.out), report.as_dict())
@@ -63,6 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     st.add_argument("--settle-steps", type=int, default=500, help="steps at rest before the probe (default 500)")
     st.add_argument("--modes", type=int, default=6, help="modes to list (default 6)")
     st.add_argument("--out", metavar="FILE.json", help="also write the report as JSON")
+    st.add_argument("--budget", type=int, metavar="MODE", default=None,
+                    help="instead: the energy budget of the MODE-th fastest mode (0 the fastest), term by term")
     args = ap.parse_args(argv)
     if args.command == "stability":
         return _stability(args)

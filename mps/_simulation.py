@@ -308,21 +308,29 @@ class Simulation:
         if num.clip_negative_pressure:
             np.maximum(self.p, 0.0, out=self.p)
 
-    def correct(self, dt: float) -> None:
+    def pressure_gradient(self, shell: bool = True) -> np.ndarray:
+        """(n_fluid, 2) <grad p> of the scene's gradient from the current pressure and positions.
+        ``shell=False`` leaves out ``corrected_shell``'s repulsion (its GC term alone), for the
+        stability probe's energy budget."""
         nf = self.n_fluid
+        grad = np.empty((nf, 2))
+        if self.shell_gradient:
+            r_shell, n0_shell = self._shell
+            K.pressure_gradient_shell(
+                self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
+                self.consts.n0_nd, r_shell if shell else 1e-12 * self.d0, n0_shell, grad,
+            )
+        else:
+            K.pressure_gradient(
+                self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
+                self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
+            )
+        return grad
+
+    def correct(self, dt: float) -> None:
         with self._timed("correct"):
-            grad = np.empty((nf, 2))
-            if self.shell_gradient:
-                K.pressure_gradient_shell(
-                    self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
-                    self.consts.n0_nd, *self._shell, grad,
-                )
-            else:
-                K.pressure_gradient(
-                    self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
-                    self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
-                )
-            K.apply_pressure_correction(self.pos, self.vel, grad, -dt / self.scene.fluid.density, dt, nf)
+            grad = self.pressure_gradient()
+            K.apply_pressure_correction(self.pos, self.vel, grad, -dt / self.scene.fluid.density, dt, self.n_fluid)
             self._wrap()
 
     def _wrap(self) -> None:

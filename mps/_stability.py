@@ -111,12 +111,9 @@ def _direct(scene: Scene) -> Scene:
     return replace(scene, numerics=replace(num, pressure=replace(num.pressure, solver="direct")))
 
 
-def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None) -> StabilityReport:
-    """Settle ``scene`` at rest, then take the eigenvalues of the step's Jacobian (module docstring).
-
-    Settling: ``settle_steps`` steps of dt_max with the velocity set to zero after each, so the
-    pressure builds to hydrostatic while the particles stay on their lattice.
-    """
+def _settled(scene: Scene, settle_steps: int):
+    """A Simulation of ``scene`` (direct PPE solver) settled at rest, its state to restore and a
+    function x = (r, u) of the fluid -> the state after one step."""
     from ._simulation import Simulation  # the probe drives a Simulation; imported late (cycle)
 
     if settle_steps < 1:
@@ -133,28 +130,48 @@ def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None
         sim.step(dt)
         sim.vel[:nf] = 0.0
     state = (sim.pos.copy(), sim.vel.copy(), sim.p.copy(), sim.n.copy(), sim.status.copy(), sim.passes.copy())
-    t, steps = sim.t, sim.steps
 
-    def one_step(x: np.ndarray) -> np.ndarray:
+    def load(x: np.ndarray) -> None:
         sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
         sim.pos[:nf] = x[: 2 * nf].reshape(nf, 2)
         sim.vel[:nf] = x[2 * nf:].reshape(nf, 2)
+
+    def one_step(x: np.ndarray) -> np.ndarray:
+        load(x)
         sim.step(dt)
         return np.concatenate([sim.pos[:nf].ravel(), sim.vel[:nf].ravel()])
 
     x0 = np.concatenate([state[0][:nf].ravel(), state[1][:nf].ravel()])
-    f0 = one_step(x0)
-    settled_speed = float(np.abs(f0[2 * nf:]).max())
-    n = 4 * nf
-    jac = np.empty((n, n))
-    h_pos, h_vel = 1e-6 * sim.d0, 1e-6 * sim.d0 / dt  # small against d0, large against round-off
+    return sim, state, x0, load, one_step
+
+
+def _jacobian(f, x0: np.ndarray, nf: int, d0: float, dt: float, progress=None) -> np.ndarray:
+    """Central differences of f about x0, one column per coordinate (positions, then velocities)."""
+    n = len(x0)
+    cols = []
+    h_pos, h_vel = 1e-6 * d0, 1e-6 * d0 / dt  # small against d0, large against round-off
     for k in range(n):
         h = h_pos if k < 2 * nf else h_vel
         e = np.zeros(n)
         e[k] = h
-        jac[:, k] = (one_step(x0 + e) - one_step(x0 - e)) / (2 * h)
+        cols.append((f(x0 + e) - f(x0 - e)) / (2 * h))
         if progress is not None:
             progress(k + 1, n)
+    return np.column_stack(cols)
+
+
+def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None) -> StabilityReport:
+    """Settle ``scene`` at rest, then take the eigenvalues of the step's Jacobian (module docstring).
+
+    Settling: ``settle_steps`` steps of dt_max with the velocity set to zero after each, so the
+    pressure builds to hydrostatic while the particles stay on their lattice.
+    """
+    sim, state, x0, _, one_step = _settled(scene, settle_steps)
+    nf, dt = sim.n_fluid, scene.numerics.dt_max
+    t, steps = sim.t, sim.steps
+    f0 = one_step(x0)
+    settled_speed = float(np.abs(f0[2 * nf:]).max())
+    jac = _jacobian(one_step, x0, nf, sim.d0, dt, progress)
     sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
     sim.t, sim.steps = t, steps
     lam, vec = np.linalg.eig(jac)
@@ -177,3 +194,81 @@ def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None
         ))
     return StabilityReport(scene=scene.scene.name, gradient=scene.numerics.gradient, dt=dt, n_fluid=nf,
                            settle_steps=settle_steps, settled_speed=settled_speed, modes=tuple(modes))
+
+
+def energy_budget(scene: Scene, mode: int = 0, settle_steps: int = 500, progress=None) -> dict:
+    """Where the probe's ``mode``-th fastest mode takes its energy from, term by term.
+
+    Each term's acceleration a = K dx + C du about the settled state (central differences, as
+    the probe) is split into the symmetric stiffness K_s (energy stored), the antisymmetric
+    K_a (a circulatory force: work on a cycle) and the symmetric damping C_s.  For the mode
+    (position amplitude X, velocity amplitude U), per unit modal energy |U|^2 / 2:
+    circulatory = Re(U^H K_a X) / |U|^2, damping = Re(U^H C_s U) / |U|^2; their sum over the
+    terms, halved, is the growth rate they explain (1/s; the rest is the step's own) for a mode
+    that turns; one that grows without turning draws on a negative stored part instead.  Terms:
+    the predict stage (gravity, viscosity, whatever the scene declares), and the pressure
+    correction, for ``corrected_shell`` its GC term and its shell repulsion apart.  Measured
+    with it: README "MPS numerics" (the shell's pair pre-stress).  The probe's limits apply.
+    """
+    sim, state, x0, load, one_step = _settled(scene, settle_steps)
+    nf, dt, rho = sim.n_fluid, scene.numerics.dt_max, scene.fluid.density
+    total = 8 * nf  # the step's Jacobian, then the terms' (4 N columns each)
+    tick = (lambda k, n: progress(k, total)) if progress else None
+    jac = _jacobian(one_step, x0, nf, sim.d0, dt, tick)
+    lam, vec = np.linalg.eig(jac)
+    order = [i for i in np.argsort(-np.abs(lam)) if lam[i].imag >= -1e-12 * abs(lam[i])]
+    if not 0 <= mode < len(order):
+        raise SceneError(f"stability: mode {mode} out of range (0 to {len(order) - 1})")
+    idx = order[mode]
+    shell = sim.shell_gradient
+    names = ["predict"] + (["pressure GC", "pressure shell"] if shell else ["pressure"])
+
+    def accelerations(x: np.ndarray) -> np.ndarray:
+        load(x)
+        v0 = sim.vel[:nf].copy()
+        sim.predict(dt)
+        parts = [(sim.vel[:nf] - v0) / dt]
+        sim.detect_surface()
+        sim.solve_pressure(dt)
+        full = -sim.pressure_gradient() / rho
+        if shell:
+            gc = -sim.pressure_gradient(shell=False) / rho
+            parts += [gc, full - gc]
+        else:
+            parts.append(full)
+        return np.concatenate([a.ravel() for a in parts])
+
+    tick2 = (lambda k, n: progress(4 * nf + k, total)) if progress else None
+    jacs = _jacobian(accelerations, x0, nf, sim.d0, dt, tick2)
+    sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
+    x_amp, u_amp = vec[: 2 * nf, idx], vec[2 * nf:, idx]
+    uu = float(np.vdot(u_amp, u_amp).real)
+    terms = {}
+    for m, name in enumerate(names):
+        rows = jacs[2 * nf * m: 2 * nf * (m + 1)]
+        k, c = rows[:, : 2 * nf], rows[:, 2 * nf:]
+        k_a, k_s, c_s = 0.5 * (k - k.T), 0.5 * (k + k.T), 0.5 * (c + c.T)
+        terms[name] = {
+            "circulatory": float(np.vdot(u_amp, k_a @ x_amp).real / uu),
+            "damping": float(np.vdot(u_amp, c_s @ u_amp).real / uu),
+            "stored": float(np.vdot(u_amp, k_s @ x_amp).real / uu),
+            "asymmetry": float(np.linalg.norm(k_a) / max(np.linalg.norm(k_s), 1e-300)),
+        }
+    injected = sum(t["circulatory"] + t["damping"] for t in terms.values())
+    return {
+        "scene": scene.scene.name, "gradient": scene.numerics.gradient, "dt": dt, "n_fluid": nf,
+        "mode": mode, "growth_rate": float(np.log(abs(lam[idx])) / dt),
+        "frequency": float(abs(np.angle(lam[idx])) / dt),
+        "terms": terms, "explained_growth_rate": 0.5 * injected,
+    }
+
+
+def budget_lines(b: dict) -> list[str]:
+    out = [f"energy budget of mode {b['mode']} of {b['scene']} ({b['n_fluid']} fluid particles, gradient "
+           f"{b['gradient']}): growth {b['growth_rate']:.3f} 1/s at {b['frequency']:.2f} rad/s",
+           "  term              circulatory   damping    stored   |K_a|/|K_s|   (per unit modal energy, 1/s)"]
+    for name, t in b["terms"].items():
+        out.append(f"  {name:16s} {t['circulatory']:+11.3f} {t['damping']:+9.3f} {t['stored']:+9.3f} "
+                   f"{t['asymmetry']:12.2f}")
+    out.append(f"  -> the terms explain a growth of {b['explained_growth_rate']:+.3f} 1/s")
+    return out

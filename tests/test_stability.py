@@ -11,7 +11,7 @@ from dataclasses import replace
 import pytest
 
 from mps import Simulation
-from mps._stability import lattice_shear_growth_rate, probe
+from mps._stability import energy_budget, lattice_shear_growth_rate, probe
 
 from .conftest import ROOT, SCENES, scene
 
@@ -100,6 +100,20 @@ def test_still_layer_stays_at_rest_with_the_corrected_shell_gradient():
     # Layer-mean pressure within 5 % of rho g h of rho g (h - y) (measured 2.6 %; as the still tank).
     assert sim.rows[-1]["hydrostatic_error"] < 0.05
     assert summary["ppe"]["failures"] == 0
+
+
+def test_energy_budget_explains_the_growth_of_a_turning_mode():
+    """The budget's circulatory and damping parts, summed over the terms, give the fastest mode's
+    growth (measured 6.27 against 6.45 1/s for the still layer's 78 rad/s mode: what the probe's
+    central differences give, the limits of test_corrected_shell_gradient_holds_the_lattice aside).
+    10 %: the rest is the time step's own share, which the split of the continuous-time
+    accelerations leaves out (3 % here)."""
+    b = energy_budget(_layer())
+    assert b["frequency"] > 1.0 and b["growth_rate"] > 0
+    assert set(b["terms"]) == {"predict", "pressure GC", "pressure shell"}
+    assert b["explained_growth_rate"] == pytest.approx(b["growth_rate"], rel=0.1), b
+    # Gravity and the molecular viscosity store nothing and feed nothing (a constant force).
+    assert abs(b["terms"]["predict"]["circulatory"]) < 1e-3 * abs(b["terms"]["pressure shell"]["circulatory"])
 
 
 def test_cli_prints_and_writes_the_report(tmp_path):
