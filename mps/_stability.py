@@ -112,8 +112,10 @@ def _direct(scene: Scene) -> Scene:
 
 
 def _settled(scene: Scene, settle_steps: int):
-    """A Simulation of ``scene`` (direct PPE solver) settled at rest, its state to restore and a
-    function x = (r, u) of the fluid -> the state after one step."""
+    """A Simulation of ``scene`` (direct PPE solver) settled at rest, the fluid's
+    x0 = (r, u) there, ``load(x)`` (the settled state with the fluid at x) and ``one_step(x)`` (the
+    fluid's state one step after ``load(x)``).  The Simulation is the probe's own: every evaluation
+    starts from ``load``, so nothing needs restoring afterwards."""
     from ._simulation import Simulation  # the probe drives a Simulation; imported late (cycle)
 
     if settle_steps < 1:
@@ -142,7 +144,7 @@ def _settled(scene: Scene, settle_steps: int):
         return np.concatenate([sim.pos[:nf].ravel(), sim.vel[:nf].ravel()])
 
     x0 = np.concatenate([state[0][:nf].ravel(), state[1][:nf].ravel()])
-    return sim, state, x0, load, one_step
+    return sim, x0, load, one_step
 
 
 def _jacobian(f, x0: np.ndarray, nf: int, d0: float, dt: float, progress=None) -> np.ndarray:
@@ -166,17 +168,15 @@ def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None
     Settling: ``settle_steps`` steps of dt_max with the velocity set to zero after each, so the
     pressure builds to hydrostatic while the particles stay on their lattice.
     """
-    sim, state, x0, _, one_step = _settled(scene, settle_steps)
+    sim, x0, _, one_step = _settled(scene, settle_steps)
     nf, dt = sim.n_fluid, scene.numerics.dt_max
-    t, steps = sim.t, sim.steps
     f0 = one_step(x0)
     settled_speed = float(np.abs(f0[2 * nf:]).max())
     jac = _jacobian(one_step, x0, nf, sim.d0, dt, progress)
-    sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
-    sim.t, sim.steps = t, steps
     lam, vec = np.linalg.eig(jac)
     order = np.argsort(-np.abs(lam))
-    top = state[0][:nf, 1].max()
+    y0 = x0[: 2 * nf].reshape(nf, 2)[:, 1]  # the settled heights
+    top = y0.max()
     modes: list[Mode] = []
     for idx in order:
         if len(modes) == n_modes:
@@ -189,7 +189,7 @@ def probe(scene: Scene, settle_steps: int = 500, n_modes: int = 6, progress=None
         modes.append(Mode(
             growth_rate=float(np.log(abs(lam[idx])) / dt),
             frequency=float(abs(np.angle(lam[idx])) / dt),
-            depth=float((amp * (top - state[0][:nf, 1])).sum() / total),
+            depth=float((amp * (top - y0)).sum() / total),
             horizontal_share=float(disp[:, 0].sum() / total),
         ))
     return StabilityReport(scene=scene.scene.name, gradient=scene.numerics.gradient, dt=dt, n_fluid=nf,
@@ -210,7 +210,7 @@ def energy_budget(scene: Scene, mode: int = 0, settle_steps: int = 500, progress
     correction, for ``corrected_shell`` its GC term and its shell repulsion apart.  Measured
     with it: README "MPS numerics" (the shell's pair pre-stress).  The probe's limits apply.
     """
-    sim, state, x0, load, one_step = _settled(scene, settle_steps)
+    sim, x0, load, one_step = _settled(scene, settle_steps)
     nf, dt, rho = sim.n_fluid, scene.numerics.dt_max, scene.fluid.density
     total = 8 * nf  # the step's Jacobian, then the terms' (4 N columns each)
     tick = (lambda k, n: progress(k, total)) if progress else None
@@ -240,7 +240,6 @@ def energy_budget(scene: Scene, mode: int = 0, settle_steps: int = 500, progress
 
     tick2 = (lambda k, n: progress(4 * nf + k, total)) if progress else None
     jacs = _jacobian(accelerations, x0, nf, sim.d0, dt, tick2)
-    sim.pos[:], sim.vel[:], sim.p[:], sim.n[:], sim.status[:], sim.passes[:] = state
     x_amp, u_amp = vec[: 2 * nf, idx], vec[2 * nf:, idx]
     uu = float(np.vdot(u_amp, u_amp).real)
     terms = {}
