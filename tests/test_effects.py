@@ -397,7 +397,7 @@ def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_func
     pytest.param(False, id="fishway_numerics"),
     pytest.param(True, id="uncorrected_gradient", marks=pytest.mark.xfail(strict=True, reason=(
         "known defect, measured 2026-12-14 (README 'The method'): without the gradient correction the "
-        "channel settles at a depth-mean 0.45 m/s against the log law's 1.20 m/s; 85 % of the drag is "
+        "channel settles at a depth-mean 0.38-0.45 m/s against the log law's 1.20 m/s; 85 % of the drag is "
         "a bulk drag of the pressure correction, 14 % the wall-function stress"))),
 ])
 def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
@@ -405,10 +405,15 @@ def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
     the fishway scenes' numerics (scenes/plunging.toml): at equilibrium the wall stress is
     rho g_x H, u* = 0.05 m/s, and the smooth-wall log law (kappa 0.41, E 9.8, the wall function's)
     gives the depth mean u*/kappa (ln(E u* H / nu) - 1) = 1.20 m/s.  15 % allows for the wall
-    function's y and the coarse depth (10 particles).  70 s is past the spin-up of both variants
-    measured: uncorrected, the channel settles by 40 s (0.44-0.45 m/s from 40 to 60 s); with the
-    gradient correction it reaches 1.05-1.09 m/s at 60-70 s.  The uncorrected variant is the
-    min-pressure form without GC (the plunging scene's 'corrected_shell' always takes GC)."""
+    function's y and the coarse depth (10 particles).
+
+    The water starts as a plug at the log law's mean, not at rest: from rest the channel is still
+    accelerating at 70 s (1.12 m/s, measured 2026-12-15 with the plunging scene's numerics; the
+    relaxation time is ~U / (2 g_x) = 25 s or more), and settles only by ~200 s, at 1.32 m/s (+10 %).
+    From the plug it reads 1.289 / 1.304 m/s at 40 / 60 s; the second check, that the mean moved
+    by under 3 % over those 20 s, keeps the test on the settled state (the uncorrected variant,
+    settling from above, reads 0.399 / 0.384).  The uncorrected variant is the min-pressure form
+    without GC (the plunging scene's 'corrected_shell' always takes GC)."""
     import tomllib
 
     from mps._validation import CHANNEL_DEPTH as H
@@ -419,9 +424,13 @@ def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
         numerics = tomllib.load(fh)["numerics"]
     if uncorrected:
         numerics.update(gradient="min_pressure", gradient_correction=False)
-    s = open_channel_scene(numerics)
-    sim = Simulation(s)
-    sim.run()
     u_star = np.sqrt(gx * H)
     u_log = u_star / 0.41 * (np.log(9.8 * u_star * H / 1e-6) - 1.0)
-    assert sim.vel[: sim.n_fluid, 0].mean() == pytest.approx(u_log, rel=0.15)
+    sim = Simulation(open_channel_scene(numerics, end_time=60.0))
+    sim.vel[: sim.n_fluid, 0] = u_log
+    sim.run(until=40.0)
+    u_40 = sim.vel[: sim.n_fluid, 0].mean()
+    sim.run()
+    u_60 = sim.vel[: sim.n_fluid, 0].mean()
+    assert abs(u_60 - u_40) < 0.03 * u_60, (u_40, u_60)
+    assert u_60 == pytest.approx(u_log, rel=0.15)
