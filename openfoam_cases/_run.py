@@ -82,17 +82,23 @@ def _update_info(case: Path, **changes) -> dict:
     return info
 
 
-def _interfoam(case: Path, n: int, t0: float, t_end: float, progress: bool) -> None:
+def _progress_bar(case: Path, t0: float, t_end: float, progress: bool):
+    """One bar over the whole run, simulated time t0 -> t_end (s), across its stages; None without progress."""
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=round(t_end, 6), initial=round(t0, 6), unit="s", desc=f"interFoam {case.name}",
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:.2f} s "
+                           "[{elapsed}<{remaining}{postfix}]",
+                file=sys.stderr)
+
+
+def _interfoam(case: Path, n: int, t0: float, t_end: float, bar) -> None:
+    """interFoam on n ranks from t0 to t_end (s), its output into log.interFoam, ``bar`` (or None)
+    advanced with the simulated time; the caller closes the bar."""
     cmd = ["interFoam"] if n == 1 else mpirun_prefix(n) + ["interFoam", "-parallel"]
     log = case / "log.interFoam"
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=round(t_end, 6), initial=round(t0, 6), unit="s", desc=f"interFoam {case.name}",
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.2f}/{total:.2f} s "
-                              "[{elapsed}<{remaining}{postfix}]",
-                   file=sys.stderr)
     with open(log, "a") as f:
         f.write(f"\n// fishway-mps: {' '.join(cmd)} from t = {t0:g} s to {t_end:g} s\n")
         f.flush()
@@ -109,8 +115,6 @@ def _interfoam(case: Path, n: int, t0: float, t_end: float, progress: bool) -> N
                 if tiny >= COLLAPSED_STEPS:
                     proc.kill()
                     proc.wait()
-                    if bar is not None:
-                        bar.close()
                     raise FoamError(
                         f"interFoam diverged in {case}: the time step fell below {COLLAPSED_DT:g} s for "
                         f"{COLLAPSED_STEPS} steps (last {m.group(1)} s); {log}:\n{log_tail(log)}"
@@ -126,8 +130,6 @@ def _interfoam(case: Path, n: int, t0: float, t_end: float, progress: bool) -> N
                 bar.set_postfix_str(f"Co {co}", refresh=False)
                 bar.update(t - bar.n)  # redrawn at tqdm's own rate, not every step
         rc = proc.wait()
-    if bar is not None:
-        bar.close()
     if rc != 0:
         raise FoamError(f"interFoam failed in {case} (exit {rc}); {log}:\n{log_tail(log)}")
 
@@ -138,9 +140,12 @@ def run_serial_to_end(case: Path, info: dict, progress: bool) -> dict:
     t0 = latest_time(case)
     if t0 < info["end_time"] - 1e-9:
         start = time.perf_counter()
+        bar = _progress_bar(case, t0, info["end_time"], progress)
         try:
-            _interfoam(case, 1, t0, info["end_time"], progress)
+            _interfoam(case, 1, t0, info["end_time"], bar)
         finally:
+            if bar is not None:
+                bar.close()
             info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
     if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
         raise FoamError(f"{case}: the run stopped at t = {latest_time(case):g} s before {info['end_time']:g} s")
@@ -175,18 +180,23 @@ def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) ->
         _write_decompose_dict(case, np)
         foam_run(["decomposePar", "-force"], case, "decomposePar")
     cd = FoamFile(case / "system" / "controlDict")
-    for t_end, write_interval in stages(info):
-        t0 = latest_time(case)
-        if t0 >= t_end - 1e-9:
-            continue
-        cd["endTime"] = t_end
-        cd["writeInterval"] = write_interval
-        _restore_uref(case)
-        start = time.perf_counter()
-        try:
-            _interfoam(case, np, t0, t_end, progress)
-        finally:
-            info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start, np=np)
+    bar = _progress_bar(case, latest_time(case), info["end_time"], progress)
+    try:
+        for t_end, write_interval in stages(info):
+            t0 = latest_time(case)
+            if t0 >= t_end - 1e-9:
+                continue
+            cd["endTime"] = t_end
+            cd["writeInterval"] = write_interval
+            _restore_uref(case)
+            start = time.perf_counter()
+            try:
+                _interfoam(case, np, t0, t_end, bar)
+            finally:
+                info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start, np=np)
+    finally:
+        if bar is not None:
+            bar.close()
     if np > 1:
         foam_run(["reconstructPar", "-newTimes"], case, "reconstructPar")
         for p in case.glob("processor*"):

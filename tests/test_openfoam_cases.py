@@ -189,6 +189,20 @@ def test_summary_has_the_mps_keys_for_what_both_measure(serial_run):
 
 
 @needs_foam
+def test_progress_is_one_bar_over_the_whole_run(tmp_path, capsys):
+    """The run's two stages (to the developed period, then through it at the output interval) show
+    one bar whose total is the end time, not a bar per stage ending at the stage's end."""
+    import re
+
+    from openfoam_cases._run import run_case
+
+    run_case(_short_case(tmp_path, "bar", 0.4, 0.1), np=1, progress=True, log=lambda *a: None)
+    shown = re.findall(r"t = ([0-9.]+)/([0-9.]+) s", capsys.readouterr().err)
+    assert shown and {total for _, total in shown} == {"0.40"}
+    assert shown[-1][0] == "0.40"
+
+
+@needs_foam
 def test_two_ranks_give_the_serial_result(serial_run, tmp_path):
     from openfoam_cases._run import run_case
 
