@@ -84,6 +84,50 @@ def _assert_sound_through_impact(sim, summary):
     assert ke_max < pe_column
 
 
+@pytest.mark.parametrize("gradient", _every_gradient({"seed": (
+    "known defect, measured 2026-12-15: with the seed's (p_j - p_i) gradient the water gains energy "
+    "from 0.16 s, before the impact (+0.88 of the block's drop energy by 0.28 s, dt down to 5.6e-5 s)")},
+    run=False))
+def test_block_dropped_into_a_pool_stays_sound_with_each_gradient(gradient):
+    """A plunging impact, the fishway nappe's hard case: a 0.1 m square block falls 0.45 m (3.0 m/s
+    at impact) into a 0.05 m pool in a 0.3 m tank, 0.6 s (d0 = 0.01 m; walls 1.6 m high, above the
+    splash: its fastest particle, 5 m/s, rises 1.3 m).  Sound as the dam break,
+    and the water never gains energy: before the impact the fall keeps it (viscosity and the
+    pool's settling only take), at and after the impact the splash dissipates it.
+
+    Measured (mechanical energy E = KE + PE of all fluid particles, against the block's drop
+    energy m g h, h = 0.5 m): corrected_shell at most -0.0003 before the impact, -0.43 at the
+    end; min_pressure -0.0008 and -0.50; the seed's gradient +0.88 by 0.28 s (the xfail)."""
+    s = scene("still_tank", "geometry.tank.length=0.3", "geometry.tank.height=1.6",
+              "geometry.fluid=[{x=[0.0,0.3],y=[0.0,0.05]},{x=[0.1,0.2],y=[0.5,0.6]}]",
+              "run.end_time=0.6", "run.output_interval=0.02", "run.frames=false", 'scene.diagnostics="none"',
+              f"numerics.gradient={gradient!r}")
+    sim = Simulation(s)
+    mass = s.fluid.density * sim.d0**2  # per particle, per unit depth
+
+    def energy() -> float:
+        v, y = sim.vel[: sim.n_fluid], sim.pos[: sim.n_fluid, 1]
+        return 0.5 * mass * float((v * v).sum()) + mass * 9.81 * float(y.sum())
+
+    drop_energy = 100 * mass * 9.81 * 0.5  # the block's 100 particles over h = 0.5 m
+    e0, excess = energy(), []
+    for t in sim.output_times():
+        sim.run(until=t)
+        excess.append((energy() - e0) / drop_energy)
+    summary = sim.run()
+    assert summary["status"] == "completed"
+    assert all(r["n_fluid"] == sim.n_fluid for r in sim.rows)
+    assert summary["max_wall_penetrations"] == 0 and summary["max_escaped"] == 0
+    assert np.isfinite(sim.pos).all() and np.isfinite(sim.vel).all() and np.isfinite(sim.p).all()
+    assert summary["ppe"]["failures"] == 0
+    # Never more energy than at the start: 0.5 % of the drop energy is the round-off allowance;
+    # the measured excess is negative throughout, and a step that feeds the water exceeds it.
+    assert max(excess) < 0.005, max(excess)
+    # The impact dissipates: a fifth of the drop energy at least (measured 0.43-0.50); an elastic
+    # bounce would keep it all.
+    assert excess[-1] < -0.2, excess[-1]
+
+
 def _still_tank(end_time, *overrides):
     sim = Simulation(scene("still_tank", f"run.end_time={end_time}", "run.frames=false", *overrides))
     return sim, sim.run()
