@@ -85,8 +85,8 @@ def _assert_sound_through_impact(sim, summary):
 
 
 @pytest.mark.parametrize("gradient", _every_gradient({"seed": (
-    "known defect, measured 2026-12-15: with the seed's (p_j - p_i) gradient the water gains energy "
-    "from 0.16 s, before the impact (+0.88 of the block's drop energy by 0.28 s, dt down to 5.6e-5 s)")},
+    "known defect, measured 2026-12-15: with the seed's (p_j - p_i) gradient the resting pool gains "
+    "energy from 0.16 s, before the impact (+0.88 of the block's drop energy by 0.28 s, dt 5.6e-5 s)")},
     run=False))
 def test_block_dropped_into_a_pool_stays_sound_with_each_gradient(gradient):
     """A plunging impact, the fishway nappe's hard case: a 0.1 m square block falls 0.45 m (3.0 m/s
