@@ -83,8 +83,9 @@ def _update_info(case: Path, **changes) -> dict:
 
 
 def _progress_bar(case: Path, t0: float, t_end: float, progress: bool):
-    """One bar over the whole run, simulated time t0 -> t_end (s), across its stages; None without progress."""
-    if not progress:
+    """One bar over the whole run, simulated time t0 -> t_end (s), across its stages; None without
+    progress or with nothing left to run."""
+    if not progress or t0 >= t_end - 1e-9:
         return None
     from tqdm import tqdm
 
