@@ -1,0 +1,164 @@
+"""Diagnostic: where two fishway runs differ, over the developed period, binned along the pool.
+
+Not a test and not a benchmark: it prints what README "Fishway" quotes for the k-epsilon pairing.
+Each argument is ``mps=RUN_DIR`` (frames of ``python -m mps run``) or ``vof=CASE_DIR`` (a finished
+``python -m openfoam_cases run`` case).  Two tables per run:
+
+- the water layer along the pool: its depth (MPS: particles with n >= 0.5 n0 times d0^2 over the
+  band's width; interFoam: alpha-weighted cell area over the band's width), above the floor
+  upstream of the weir and above the crest over it, and its mean streamwise velocity q / depth;
+- the closure's time-mean k (m^2/s^2), epsilon (m^2/s^3) and nu_t (m^2/s) of the water
+  (MPS fluid particles; interFoam cells with alpha >= 0.5) in bands of x and in regions, when the
+  run carried a RANS closure.
+
+Run: ``python bench/diag_pool.py mps=runs/a vof=runs/b [--from 18]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from mps._fishway import read_frames  # noqa: E402
+from mps._scene import load_scene  # noqa: E402
+from mps._simulation import Constants  # noqa: E402
+
+LAYER_BANDS = ((0.40, 0.45), (0.50, 0.55), (0.55, 0.57), (0.57, 0.58), (0.58, 0.59), (0.59, 0.60))
+"""x bands (m) of the layer table, as fractions of the plunging pool (Lp 0.6 m, a 3 cm crest)."""
+CLOSURE_BANDS = ((0.0, 0.1), (0.1, 0.2), (0.2, 0.35), (0.35, 0.57))
+"""x bands (m) of the closure table (the README's four bands)."""
+
+
+def _time_dirs(case: Path, t0: float) -> list[Path]:
+    out = []
+    for p in case.iterdir():
+        try:
+            t = float(p.name)
+        except ValueError:
+            continue
+        if p.is_dir() and t >= t0 - 1e-9 and (p / "alpha.water").exists():
+            out.append((t, p))
+    return [p for _, p in sorted(out)]
+
+
+def _crest(run_or_case: Path) -> tuple[float, float]:
+    """(crest height P, crest upstream edge x) of the scene the run was made from (m)."""
+    scene_file = run_or_case / "scene.toml"
+    fw = load_scene(scene_file).fishway
+    return fw.weir_height, fw.pool_length - fw.weir_thickness
+
+
+def mps_samples(run: Path, t0: float) -> list[dict]:
+    """Per frame: positions, velocities and (when present) k, epsilon, nu_t of the water particles."""
+    import meshio
+
+    scene = load_scene(run / "scene.toml")
+    n0 = Constants.of(scene).n0_nd
+    d0 = scene.geometry.d0
+    frames = []
+    entries = sorted((float(d.get("timestep")), d.get("file"))
+                     for d in ET.parse(run / "frames.pvd").getroot().iter("DataSet"))
+    closure = {}
+    for t, rel in entries:
+        if t < t0 - 1e-9:
+            continue
+        pd = meshio.read(run / rel).point_data
+        fluid = pd["kind"] == 0
+        closure[t] = {k: pd[name][fluid] for k, name in (("k", "turbulent_kinetic_energy"),
+                                                         ("eps", "dissipation_rate"), ("nut", "eddy_viscosity"))
+                      if name in pd}
+    for s in read_frames(run, t0):
+        keep = s.n >= 0.5 * n0  # spray is not water (as compare._snapshot)
+        c = closure.get(s.t, {})
+        frames.append({"pos": s.pos[keep], "u": s.vel[keep, 0], "area": np.full(int(keep.sum()), d0 * d0),
+                       **{k: v[keep] for k, v in c.items()}})
+    return frames
+
+
+def vof_samples(case: Path, t0: float) -> list[dict]:
+    """Per written time: cell centres, alpha-weighted areas, u and (when present) k, epsilon, nut."""
+    from foamlib import FoamFieldFile
+
+    from openfoam_cases._build import cell_centres, read_case_info
+
+    c = cell_centres(case)
+    dx = read_case_info(case)["dx"]
+    frames = []
+    for p in _time_dirs(case, t0):
+        alpha = np.asarray(FoamFieldFile(p / "alpha.water").internal_field, float)
+        u = np.asarray(FoamFieldFile(p / "U").internal_field, float)[:, 0]
+        f = {"pos": c, "u": u, "area": alpha * dx * dx, "water": alpha >= 0.5}
+        for k, name in (("k", "k"), ("eps", "epsilon"), ("nut", "nut")):
+            if (p / name).exists():
+                f[k] = np.asarray(FoamFieldFile(p / name).internal_field, float)
+        frames.append(f)
+    return frames
+
+
+def layer_table(frames: list[dict], crest_height: float, crest_x: float) -> list[str]:
+    lines = []
+    for lo, hi in LAYER_BANDS:
+        y0 = crest_height if lo >= crest_x - 1e-9 else 0.0
+        depth, flux = [], []
+        for f in frames:
+            sel = (f["pos"][:, 0] >= lo) & (f["pos"][:, 0] < hi) & (f["pos"][:, 1] > y0)
+            depth.append(f["area"][sel].sum() / (hi - lo))
+            flux.append((f["area"][sel] * f["u"][sel]).sum() / (hi - lo))
+        h, q = float(np.mean(depth)), float(np.mean(flux))
+        where = "over the crest" if y0 else "over the floor"
+        lines.append(f"  x {lo:.2f}-{hi:.2f} m: depth {h:.4f} m {where}, q {q:.4f} m^2/s, u {q / h:.3f} m/s")
+    return lines
+
+
+def closure_table(frames: list[dict], crest_height: float, crest_x: float) -> list[str]:
+    if not frames or "eps" not in frames[0]:
+        return ["  (no RANS closure in this run)"]
+    pts, fields = [], {k: [] for k in ("k", "eps", "nut")}
+    for f in frames:
+        w = f.get("water", slice(None))
+        pts.append(f["pos"][w])
+        for k in fields:
+            fields[k].append(f[k][w])
+    pts = np.concatenate(pts)
+    fields = {k: np.concatenate(v) for k, v in fields.items()}
+    regions = [(f"x {lo}-{hi} m", (lo, hi, 0.0, np.inf)) for lo, hi in CLOSURE_BANDS]
+    regions.append(("over the crest", (crest_x, np.inf, crest_height, np.inf)))
+    lines = []
+    for name, (x0, x1, y0, y1) in regions:
+        s = (pts[:, 0] >= x0) & (pts[:, 0] < x1) & (pts[:, 1] >= y0) & (pts[:, 1] < y1)
+        lines.append(f"  {name}: k {fields['k'][s].mean():.4f}, epsilon {fields['eps'][s].mean():.4f}, "
+                     f"nu_t {fields['nut'][s].mean():.2e}")
+    return lines
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", metavar="mps=DIR|vof=DIR")
+    ap.add_argument("--from", dest="t0", type=float, default=18.0, help="start of the developed period (s)")
+    args = ap.parse_args()
+    for arg in args.runs:
+        kind, _, path = arg.partition("=")
+        path = Path(path)
+        if kind not in ("mps", "vof") or not path.is_dir():
+            print(f"{arg}: expected mps=RUN_DIR or vof=CASE_DIR (an existing folder)", file=sys.stderr)
+            return 2
+        frames = mps_samples(path, args.t0) if kind == "mps" else vof_samples(path, args.t0)
+        if not frames:
+            print(f"{path}: no frames or written times from {args.t0:g} s", file=sys.stderr)
+            return 2
+        p, xc = _crest(path)
+        print(f"{kind} {path} ({len(frames)} snapshots from {args.t0:g} s)")
+        print("\n".join(layer_table(frames, p, xc)))
+        print("\n".join(closure_table(frames, p, xc)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
