@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from mps._fishway import read_frames  # noqa: E402
-from mps._scene import load_scene  # noqa: E402
+from mps._scene import SceneError, load_scene  # noqa: E402
 from mps._simulation import Constants  # noqa: E402
 
 LAYER_BANDS = ((0.40, 0.45), (0.50, 0.55), (0.55, 0.57), (0.57, 0.58), (0.58, 0.59), (0.59, 0.60))
@@ -149,11 +149,20 @@ def main() -> int:
         if kind not in ("mps", "vof") or not path.is_dir():
             print(f"{arg}: expected mps=RUN_DIR or vof=CASE_DIR (an existing folder)", file=sys.stderr)
             return 2
-        frames = mps_samples(path, args.t0) if kind == "mps" else vof_samples(path, args.t0)
+        marker = "frames.pvd" if kind == "mps" else "case.json"
+        if not (path / marker).exists():
+            print(f"{path}: no {marker} (not a finished {'MPS run' if kind == 'mps' else 'interFoam case'})",
+                  file=sys.stderr)
+            return 2
+        try:
+            p, xc = _crest(path)
+            frames = mps_samples(path, args.t0) if kind == "mps" else vof_samples(path, args.t0)
+        except (SceneError, OSError, KeyError, ValueError) as e:
+            print(f"{path}: {e}", file=sys.stderr)
+            return 2
         if not frames:
             print(f"{path}: no frames or written times from {args.t0:g} s", file=sys.stderr)
             return 2
-        p, xc = _crest(path)
         print(f"{kind} {path} ({len(frames)} snapshots from {args.t0:g} s)")
         print("\n".join(layer_table(frames, p, xc)))
         print("\n".join(closure_table(frames, p, xc)))
