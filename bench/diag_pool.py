@@ -7,6 +7,9 @@ Each argument is ``mps=RUN_DIR`` (frames of ``python -m mps run``) or ``vof=CASE
 - the water layer along the pool: its depth (MPS: particles with n >= 0.5 n0 times d0^2 over the
   band's width; interFoam: alpha-weighted cell area over the band's width), above the floor
   upstream of the weir and above the crest over it, and its mean streamwise velocity q / depth;
+- the water by the crest, cell by cell (1 cm): the first row over the crest and the top of the
+  upstream weir's face under the crest's downstream edge (MPS: particles a frame, the share of
+  frames holding one, the share flagged free surface; interFoam: mean and least alpha);
 - the closure's time-mean k (m^2/s^2), epsilon (m^2/s^3) and nu_t (m^2/s) of the water
   (MPS fluid particles; interFoam cells with alpha >= 0.5) in bands of x and in regions, when the
   run carried a RANS closure.
@@ -48,11 +51,10 @@ def _time_dirs(case: Path, t0: float) -> list[Path]:
     return [p for _, p in sorted(out)]
 
 
-def _crest(run_or_case: Path) -> tuple[float, float]:
-    """(crest height P, crest upstream edge x) of the scene the run was made from (m)."""
-    scene_file = run_or_case / "scene.toml"
-    fw = load_scene(scene_file).fishway
-    return fw.weir_height, fw.pool_length - fw.weir_thickness
+def _pool(run_or_case: Path) -> tuple[float, float, float, float]:
+    """(crest height P, crest upstream edge x, pool length Lp, drop Delta) of the run's scene (m)."""
+    fw = load_scene(run_or_case / "scene.toml").fishway
+    return fw.weir_height, fw.pool_length - fw.weir_thickness, fw.pool_length, fw.slope * fw.pool_length
 
 
 def mps_samples(run: Path, t0: float) -> list[dict]:
@@ -72,7 +74,8 @@ def mps_samples(run: Path, t0: float) -> list[dict]:
         pd = meshio.read(run / rel).point_data
         fluid = pd["kind"] == 0
         closure[t] = {k: pd[name][fluid] for k, name in (("k", "turbulent_kinetic_energy"),
-                                                         ("eps", "dissipation_rate"), ("nut", "eddy_viscosity"))
+                                                         ("eps", "dissipation_rate"), ("nut", "eddy_viscosity"),
+                                                         ("surface", "free_surface"))
                       if name in pd}
     for s in read_frames(run, t0):
         keep = s.n >= 0.5 * n0  # spray is not water (as compare._snapshot)
@@ -94,7 +97,7 @@ def vof_samples(case: Path, t0: float) -> list[dict]:
     for p in _time_dirs(case, t0):
         alpha = np.asarray(FoamFieldFile(p / "alpha.water").internal_field, float)
         u = np.asarray(FoamFieldFile(p / "U").internal_field, float)[:, 0]
-        f = {"pos": c, "u": u, "area": alpha * dx * dx, "water": alpha >= 0.5}
+        f = {"pos": c, "u": u, "area": alpha * dx * dx, "water": alpha >= 0.5, "alpha": alpha}
         for k, name in (("k", "k"), ("eps", "epsilon"), ("nut", "nut")):
             if (p / name).exists():
                 f[k] = np.asarray(FoamFieldFile(p / name).internal_field, float)
@@ -114,6 +117,38 @@ def layer_table(frames: list[dict], crest_height: float, crest_x: float) -> list
         h, q = float(np.mean(depth)), float(np.mean(flux))
         where = "over the crest" if y0 else "over the floor"
         lines.append(f"  x {lo:.2f}-{hi:.2f} m: depth {h:.4f} m {where}, q {q:.4f} m^2/s, u {q / h:.3f} m/s")
+    return lines
+
+
+def crest_cells(crest_height: float, crest_x: float, pool_length: float, drop: float) -> list[tuple]:
+    """(label, x0, y0) of the 1-cm cells: the first row over the crest, and the face's top under
+    the crest's downstream edge (the upstream weir's crest is at crest_height + drop)."""
+    h = 0.01
+    cells = [(f"crest row, x {x:.2f}", x, crest_height) for x in np.arange(crest_x, pool_length - 1e-9, h)]
+    top = crest_height + drop
+    cells += [(f"face top, x {x:.2f}, y {y:.2f}", x, y) for y in (top - h, top - 2 * h) for x in (0.0, h)]
+    return cells
+
+
+def cell_table(frames: list[dict], cells: list[tuple]) -> list[str]:
+    h = 0.01
+    lines = []
+    for label, x0, y0 in cells:
+        per = []
+        for f in frames:
+            s = (f["pos"][:, 0] >= x0) & (f["pos"][:, 0] < x0 + h) & (f["pos"][:, 1] >= y0) & (f["pos"][:, 1] < y0 + h)
+            if "alpha" in f:
+                per.append(f["alpha"][s].mean() if s.any() else np.nan)
+            else:
+                per.append((s.sum(), f["surface"][s].sum() if "surface" in f else 0))
+        if frames and "alpha" in frames[0]:
+            a = np.array(per)
+            lines.append(f"  {label}: alpha mean {np.nanmean(a):.2f}, least {np.nanmin(a):.2f}")
+        else:
+            a = np.array(per, float)
+            n = a[:, 0].sum()
+            lines.append(f"  {label}: {n / len(a):.2f} particles a frame, held in {np.mean(a[:, 0] > 0):.2f} "
+                         f"of the frames, {a[:, 1].sum() / max(n, 1):.2f} flagged free surface")
     return lines
 
 
@@ -155,7 +190,7 @@ def main() -> int:
                   file=sys.stderr)
             return 2
         try:
-            p, xc = _crest(path)
+            p, xc, lp, drop = _pool(path)
             frames = mps_samples(path, args.t0) if kind == "mps" else vof_samples(path, args.t0)
         except (SceneError, OSError, KeyError, ValueError) as e:
             print(f"{path}: {e}", file=sys.stderr)
@@ -165,6 +200,7 @@ def main() -> int:
             return 2
         print(f"{kind} {path} ({len(frames)} snapshots from {args.t0:g} s)")
         print("\n".join(layer_table(frames, p, xc)))
+        print("\n".join(cell_table(frames, crest_cells(p, xc, lp, drop))))
         print("\n".join(closure_table(frames, p, xc)))
     return 0
 
