@@ -2,7 +2,7 @@
 
 Not a test and not a benchmark: it prints what README "Fishway" quotes for the k-epsilon pairing.
 Each argument is ``mps=RUN_DIR`` (frames of ``python -m mps run``) or ``vof=CASE_DIR`` (a finished
-``python -m openfoam_cases run`` case).  Two tables per run:
+``python -m openfoam_cases run`` case).  Three tables per run:
 
 - the water layer along the pool: its depth (MPS: particles with n >= 0.5 n0 times d0^2 over the
   band's width; interFoam: alpha-weighted cell area over the band's width), above the floor
@@ -29,7 +29,6 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from mps._fishway import read_frames  # noqa: E402
 from mps._scene import SceneError, load_scene  # noqa: E402
 from mps._simulation import Constants  # noqa: E402
 
@@ -58,30 +57,28 @@ def _pool(run_or_case: Path) -> tuple[float, float, float, float]:
 
 
 def mps_samples(run: Path, t0: float) -> list[dict]:
-    """Per frame: positions, velocities and (when present) k, epsilon, nu_t of the water particles."""
+    """Per frame: positions, velocities, surface flags and (when present) k, epsilon, nu_t of the
+    water particles (fluid with n >= 0.5 n0: spray is not water, as in ``compare._snapshot``)."""
     import meshio
 
     scene = load_scene(run / "scene.toml")
     n0 = Constants.of(scene).n0_nd
     d0 = scene.geometry.d0
-    frames = []
     entries = sorted((float(d.get("timestep")), d.get("file"))
                      for d in ET.parse(run / "frames.pvd").getroot().iter("DataSet"))
-    closure = {}
+    frames = []
     for t, rel in entries:
         if t < t0 - 1e-9:
             continue
-        pd = meshio.read(run / rel).point_data
-        fluid = pd["kind"] == 0
-        closure[t] = {k: pd[name][fluid] for k, name in (("k", "turbulent_kinetic_energy"),
-                                                         ("eps", "dissipation_rate"), ("nut", "eddy_viscosity"),
-                                                         ("surface", "free_surface"))
-                      if name in pd}
-    for s in read_frames(run, t0):
-        keep = s.n >= 0.5 * n0  # spray is not water (as compare._snapshot)
-        c = closure.get(s.t, {})
-        frames.append({"pos": s.pos[keep], "u": s.vel[keep, 0], "area": np.full(int(keep.sum()), d0 * d0),
-                       **{k: v[keep] for k, v in c.items()}})
+        m = meshio.read(run / rel)
+        pd = m.point_data
+        keep = (pd["kind"] == 0) & (pd["number_density"] >= 0.5 * n0)
+        f = {"pos": m.points[keep, :2], "u": pd["velocity"][keep, 0], "area": np.full(int(keep.sum()), d0 * d0)}
+        for k, name in (("k", "turbulent_kinetic_energy"), ("eps", "dissipation_rate"), ("nut", "eddy_viscosity"),
+                        ("surface", "free_surface")):
+            if name in pd:
+                f[k] = pd[name][keep]
+        frames.append(f)
     return frames
 
 
