@@ -38,18 +38,6 @@ CLOSURE_BANDS = ((0.0, 0.1), (0.1, 0.2), (0.2, 0.35), (0.35, 0.57))
 """x bands (m) of the closure table (the README's four bands)."""
 
 
-def _time_dirs(case: Path, t0: float) -> list[Path]:
-    out = []
-    for p in case.iterdir():
-        try:
-            t = float(p.name)
-        except ValueError:
-            continue
-        if p.is_dir() and t >= t0 - 1e-9 and (p / "alpha.water").exists():
-            out.append((t, p))
-    return [p for _, p in sorted(out)]
-
-
 def _pool(run_or_case: Path) -> tuple[float, float, float, float]:
     """(crest height P, crest upstream edge x, pool length Lp, drop Delta) of the run's scene (m)."""
     fw = load_scene(run_or_case / "scene.toml").fishway
@@ -87,11 +75,14 @@ def vof_samples(case: Path, t0: float) -> list[dict]:
     from foamlib import FoamFieldFile
 
     from openfoam_cases._build import cell_centres, read_case_info
+    from openfoam_cases._foam import time_dirs
 
     c = cell_centres(case)
     dx = read_case_info(case)["dx"]
     frames = []
-    for p in _time_dirs(case, t0):
+    for t, p in time_dirs(case):
+        if t < t0 - 1e-9 or not (p / "alpha.water").exists():
+            continue
         alpha = np.asarray(FoamFieldFile(p / "alpha.water").internal_field, float)
         u = np.asarray(FoamFieldFile(p / "U").internal_field, float)[:, 0]
         f = {"pos": c, "u": u, "area": alpha * dx * dx, "water": alpha >= 0.5, "alpha": alpha}
