@@ -405,14 +405,14 @@ def test_log_law_friction_velocity_inverts_the_depth_mean(u_star):
         log_law_friction_velocity(0.0, 0.1, 1e-6)
 
 
-@pytest.mark.parametrize("uncorrected", [
-    pytest.param(False, id="fishway_numerics"),
-    pytest.param(True, id="uncorrected_gradient", marks=pytest.mark.xfail(strict=True, reason=(
+@pytest.mark.parametrize("uncorrected, window", [
+    pytest.param(False, (10.0, 16.0), id="fishway_numerics"),
+    pytest.param(True, (5.0, 10.0), id="uncorrected_gradient", marks=pytest.mark.xfail(strict=True, reason=(
         "known defect, measured 2026-12-14 (README 'The method'): without the gradient correction the "
         "channel settles at a depth-mean 0.38-0.45 m/s against the log law's 1.20 m/s; 85 % of the drag is "
         "a bulk drag of the pressure correction, 14 % the wall-function stress"))),
 ])
-def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
+def test_k_epsilon_open_channel_follows_the_log_law(uncorrected, window):
     """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2, with
     the fishway scenes' numerics (scenes/plunging.toml): the channel's resistance at its mean speed
     U against the smooth-wall log law's (kappa 0.41, E 9.8, the wall function's).
@@ -422,12 +422,16 @@ def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
     channel's friction velocity u* at the window's mean speed without waiting for equilibrium,
     which takes ~200 s from rest and ~60 s from a plug at the log law's mean (the relaxation time
     U / (2 g_x) = 25 s).  The water starts as that plug (1.195 m/s, u* = 0.05 m/s); the window is
-    15-25 s, after the profile has formed (the estimate from 10-14 s, 0.886, is within 1 % of the
-    one from 16-24 s, 0.895).  Against the log law's u* at the same U: within 15 %, the
+    10-16 s, after the profile has formed, 5-10 s for the uncorrected variant, whose drag shows
+    at once (windows measured 2026-12-19, 2 threads, the mean read every second: fishway
+    numerics 0.908 / 0.942 / 0.926 / 0.908 / 0.903 / 0.909 over 2-5 / 5-10 / 8-12 / 10-16 /
+    12-18 / 15-25 s; uncorrected 1.30 / 1.62 / 1.71 / 1.98 / 2.06 / 2.32; until then the test
+    read 15-25 s for both, 240 s of the suite against about 130).  Against the log law's u* at
+    the same U: within 15 %, the
     tolerance the test had on the settled mean (U ~ u* ln u*, so 15 % in u* at one U is ~15 % in U
     at one u*), for the wall function's y and the coarse depth (10 particles).
 
-    Measured (2026-12-18, one thread): U 1.245 / 1.271 m/s at 15 / 25 s, u* ratio 0.904; the
+    Over 15-25 s (2026-12-18, one thread): U 1.245 / 1.271 m/s at 15 / 25 s, u* ratio 0.904; the
     settled state (1.30-1.31 m/s over 40-54 s; the test's earlier form read it at 40 / 60 s, for
     four times the wall time) gives 0.91 (u* = 0.05 where the log law has 0.0547).  A channel
     without resistance accelerates at g_x (ratio 0); the uncorrected variant falls from 0.828 to
@@ -445,14 +449,15 @@ def test_k_epsilon_open_channel_follows_the_log_law(uncorrected):
     if uncorrected:
         numerics.update(gradient="min_pressure", gradient_correction=False)
     nu = 1e-6
-    sim = Simulation(open_channel_scene(numerics, end_time=25.0, output_interval=5.0))
+    t_a, t_b = window
+    sim = Simulation(open_channel_scene(numerics, end_time=t_b, output_interval=t_b - t_a))
     sim.vel[: sim.n_fluid, 0] = log_law_mean_speed(np.sqrt(gx * H), H, nu)
-    sim.run(until=15.0)
-    u_15 = sim.vel[: sim.n_fluid, 0].mean()
+    sim.run(until=t_a)
+    u_a = sim.vel[: sim.n_fluid, 0].mean()
     sim.run()
-    u_25 = sim.vel[: sim.n_fluid, 0].mean()
-    acceleration = (u_25 - u_15) / 10.0
+    u_b = sim.vel[: sim.n_fluid, 0].mean()
+    acceleration = (u_b - u_a) / (t_b - t_a)
     resistance = gx - acceleration  # u*^2 / H
-    assert resistance > 0.0, (u_15, u_25)  # a channel without resistance accelerates at g_x
-    ratio = np.sqrt(resistance * H) / log_law_friction_velocity(0.5 * (u_15 + u_25), H, nu)
-    assert ratio == pytest.approx(1.0, abs=0.15), (u_15, u_25, ratio)
+    assert resistance > 0.0, (u_a, u_b)  # a channel without resistance accelerates at g_x
+    ratio = np.sqrt(resistance * H) / log_law_friction_velocity(0.5 * (u_a + u_b), H, nu)
+    assert ratio == pytest.approx(1.0, abs=0.15), (u_a, u_b, ratio)
