@@ -692,6 +692,9 @@ def assemble_ppe_into(pos, images, start, nbr, img, n_solve, status, source, re_
     # Why buffers: at 112k rows slot_val and the data (58 and 41 MB) exceed malloc's largest heap
     # chunk, so fresh arrays came from the kernel each step, 14-24 thousand page faults a step
     # (README "Speed").
+    size = ppe_work_size(start, n_solve)
+    if min(slot_idx.shape[0], slot_val.shape[0], out_idx.shape[0], out_val.shape[0]) < size:
+        raise ValueError("assemble_ppe_into: a work array is shorter than ppe_work_size")
     counts = np.zeros(n_solve + 1, np.int64)
     b = np.zeros(n_solve, np.float64)
     for i in prange(n_solve):

@@ -426,7 +426,7 @@ def test_k_epsilon_open_channel_follows_the_log_law(uncorrected, window):
     at once (windows measured 2026-12-19, 2 threads, the mean read every second: fishway
     numerics 0.908 / 0.942 / 0.926 / 0.908 / 0.903 / 0.909 over 2-5 / 5-10 / 8-12 / 10-16 /
     12-18 / 15-25 s; uncorrected 1.30 / 1.62 / 1.71 / 1.98 / 2.06 / 2.32; until then the test
-    read 15-25 s for both, 240 s of the suite against about 130).  Against the log law's u* at
+    read 15-25 s for both: 240 s of the suite, against 97 s alone now).  Against the log law's u* at
     the same U: within 15 %, the
     tolerance the test had on the settled mean (U ~ u* ln u*, so 15 % in u* at one U is ~15 % in U
     at one u*), for the wall function's y and the coarse depth (10 particles).
