@@ -659,16 +659,21 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
 @njit(cache=True)
 def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
     """``assemble_ppe_into`` with arrays of its own (``ppe_work_size`` entries each)."""
-    size = ppe_work_size(start, n_solve)
+    slot_idx, slot_val, out_idx, out_val = ppe_work_arrays(ppe_work_size(start, n_solve))
     return assemble_ppe_into(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff,
-                             diag_shift, np.empty(size, np.int32), np.empty(size, np.float64),
-                             np.empty(size, np.int32), np.empty(size, np.float64))
+                             diag_shift, slot_idx, slot_val, out_idx, out_val)
 
 
 @njit(cache=True)
 def ppe_work_size(start, n_solve):
     """Entries the PPE assembly may need: every Verlet neighbour of every row, plus the diagonals."""
     return start[n_solve] + n_solve
+
+
+@njit(cache=True)
+def ppe_work_arrays(size):
+    """The four work arrays of ``assemble_ppe_into`` (slot indices and values, CSR indices and data)."""
+    return np.empty(size, np.int32), np.empty(size, np.float64), np.empty(size, np.int32), np.empty(size, np.float64)
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)

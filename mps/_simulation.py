@@ -315,10 +315,9 @@ class Simulation:
         list outgrows them); below, each step takes fresh ones."""
         need = int(K.ppe_work_size(self.neighbours.start, self.n_solve))
         if self.n_solve < KEPT_WORK_ROWS:
-            return np.empty(need, np.int32), np.empty(need), np.empty(need, np.int32), np.empty(need)
+            return K.ppe_work_arrays(need)
         if not self._ppe_work or len(self._ppe_work[0]) < need:
-            size = need + need // 4
-            self._ppe_work = (np.empty(size, np.int32), np.empty(size), np.empty(size, np.int32), np.empty(size))
+            self._ppe_work = K.ppe_work_arrays(need + need // 4)
         return self._ppe_work
 
     def pressure_gradient(self, shell: bool = True) -> np.ndarray:

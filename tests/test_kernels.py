@@ -380,7 +380,7 @@ def test_ppe_assembly_refuses_work_arrays_too_short():
     nl.update(pos)
     size = int(K.ppe_work_size(nl.start, len(pos)))
     status = np.full(len(pos), K.UNKNOWN, np.int8)
-    work = [np.empty(size, np.int32), np.empty(size), np.empty(size, np.int32), np.empty(size)]
+    work = list(K.ppe_work_arrays(size))
     args = (pos, *nl.arrays, len(pos), status, np.zeros(len(pos)), 4.1 * 0.01, 1.0, 0.0)
     K.assemble_ppe_into(*args, *work)  # the exact size is enough
     work[3] = np.empty(size - 1)
