@@ -656,29 +656,8 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
         status[i] = st
 
 
-@njit(cache=True)
-def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
-    """``assemble_ppe_into`` with arrays of its own (``ppe_work_size`` entries each)."""
-    slot_idx, slot_val, out_idx, out_val = ppe_work_arrays(ppe_work_size(start, n_solve))
-    return assemble_ppe_into(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff,
-                             diag_shift, slot_idx, slot_val, out_idx, out_val)
-
-
-@njit(cache=True)
-def ppe_work_size(start, n_solve):
-    """Entries the PPE assembly may need: every Verlet neighbour of every row, plus the diagonals."""
-    return start[n_solve] + n_solve
-
-
-@njit(cache=True)
-def ppe_work_arrays(size):
-    """The four work arrays of ``assemble_ppe_into`` (slot indices and values, CSR indices and data)."""
-    return np.empty(size, np.int32), np.empty(size, np.float64), np.empty(size, np.int32), np.empty(size, np.float64)
-
-
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def assemble_ppe_into(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift,
-                      slot_idx, slot_val, out_idx, out_val):
+def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
     """The pressure Poisson equation as a symmetric positive definite CSR system A p = b.
 
     Koshizuka & Oka's PPE <lap p>_i = -(rho/dt^2) s_i (the seed's eq. (13) with the sign the method
@@ -691,15 +670,9 @@ def assemble_ppe_into(pos, images, start, nbr, img, n_solve, status, source, re_
     has the row p_i = 0 (identity, decoupled), which lets a preconditioner outlive one step.
     """
     # One pass: row i goes into its own slots (at most its Verlet neighbours + the diagonal, at
-    # start[i] + i), then the rows are packed.  The four work arrays hold at least
-    # ``ppe_work_size`` entries; the CSR's indices and data are views of out_idx and out_val, so a
-    # caller that passes the same arrays each step must not keep a matrix past the next assembly.
-    # Why buffers: at 112k rows slot_val and the data (58 and 41 MB) exceed malloc's largest heap
-    # chunk, so fresh arrays came from the kernel each step, 14-24 thousand page faults a step
-    # (README "Speed").
-    size = ppe_work_size(start, n_solve)
-    if min(slot_idx.shape[0], slot_val.shape[0], out_idx.shape[0], out_val.shape[0]) < size:
-        raise ValueError("assemble_ppe_into: a work array is shorter than ppe_work_size")
+    # start[i] + i), then the rows are packed.
+    slot_idx = np.empty(start[n_solve] + n_solve, np.int32)
+    slot_val = np.empty(start[n_solve] + n_solve, np.float64)
     counts = np.zeros(n_solve + 1, np.int64)
     b = np.zeros(n_solve, np.float64)
     for i in prange(n_solve):
@@ -730,8 +703,8 @@ def assemble_ppe_into(pos, images, start, nbr, img, n_solve, status, source, re_
         counts[i + 1] = q - q0
         b[i] = rhs_coeff * source[i]
     indptr = np.cumsum(counts)
-    indices = out_idx[: indptr[-1]]
-    data = out_val[: indptr[-1]]
+    indices = np.empty(indptr[-1], np.int32)
+    data = np.empty(indptr[-1], np.float64)
     for i in prange(n_solve):
         q0 = start[i] + i
         for c in range(indptr[i + 1] - indptr[i]):

@@ -4,6 +4,13 @@ Every step's kernels allocate and free a few MiB of scratch (the PPE's CSR array
 slots, the Verlet list's slots).  glibc by default maps blocks that large afresh and trims the
 top of the heap once it is free, so the next step page-faults the same memory in again; in this
 project's virtual machines that cost about 15 % of a streaming step (``make bench``).
+
+Blocks above glibc's largest mmap threshold (32 MiB) were still mapped afresh: at 112k PPE rows
+the assembly's row slots and matrix data (58 and 41 MB), 23 000-25 000 minor faults a step.  With
+mmap off (``M_MMAP_MAX`` 0) they come from the heap too: measured on the dam break at 112k rows
+(20 steps, three processes of each alternating, 2026-12-19), 420 faults a step, the assembly
+99-100 against 134-141 ms and the step 523-541 against 568-598 ms; at 640 rows no change.  glibc
+still maps memory where the heap cannot grow (other threads' arenas, a failed brk).
 """
 
 from __future__ import annotations
@@ -14,6 +21,7 @@ import ctypes
 _M_TRIM_THRESHOLD = -1
 _M_TOP_PAD = -2
 _M_MMAP_THRESHOLD = -3
+_M_MMAP_MAX = -4
 
 _MMAP_THRESHOLD = 32 * 2**20  # glibc's largest: allocations below it come from the heap
 _TRIM_THRESHOLD = 256 * 2**20  # free memory at the heap's top kept up to this much
@@ -37,5 +45,6 @@ def keep_freed_memory() -> bool:
                 (_M_MMAP_THRESHOLD, _MMAP_THRESHOLD),
                 (_M_TRIM_THRESHOLD, _TRIM_THRESHOLD),
                 (_M_TOP_PAD, _TOP_PAD),
+                (_M_MMAP_MAX, 0),  # blocks above the threshold from the heap as well
             ))
     return _applied

@@ -168,8 +168,8 @@ if pyamg is not None:
         def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
             a = _matrix(indptr, indices, data)
             fresh = self.needs_setup(a.shape[0])
-            if fresh:  # the hierarchy keeps its matrix: a copy, as the simulation reuses its arrays
-                self.ml = pyamg.smoothed_aggregation_solver(a.copy(), symmetry="symmetric", max_coarse=300)
+            if fresh:
+                self.ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=300)
                 self.set_up(a.shape[0])
             it = _scipy_cg(a, b, x, rtol, max_iterations, self.ml.aspreconditioner(cycle="V"))
             return self.record(it, fresh)

@@ -147,7 +147,6 @@ class Simulation:
         self._stage_timers: dict[str, _StageTimer] = {}
         self.ppe = {"solves": 0, "iterations": 0, "max_iterations": 0, "max_residual": 0.0, "failures": 0}
         self._ppe_since_output = [0, 0]  # iterations, solves
-        self._ppe_work: tuple[np.ndarray, ...] = ()  # the assembly's arrays, kept between steps
         self.rows: list[dict] = []
         self.frames: list = []
         self.out = RunDirectory(out) if out is not None else None
@@ -277,9 +276,9 @@ class Simulation:
             source = num.source_relaxation * (self.n[: self.n_solve] - c.n0_nd) / c.n0_nd
             if num.source == "mixed":  # div u from detect_surface (positions and velocities unchanged since)
                 source -= num.divergence_relaxation * dt * self._divergence
-            indptr, indices, data, b = K.assemble_ppe_into(
+            indptr, indices, data, b = K.assemble_ppe(
                 self.pos, *self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
-                scale * num.compressibility, *self._assembly_work(),
+                scale * num.compressibility,
             )
             x = np.where(unknown, self.p[: self.n_solve], 0.0)  # warm start from the last pressure
         with self._timed("ppe_solve"):
@@ -308,17 +307,6 @@ class Simulation:
         self.p[: self.n_solve] = x
         if num.clip_negative_pressure:
             np.maximum(self.p, 0.0, out=self.p)
-
-    def _assembly_work(self) -> tuple[np.ndarray, ...]:
-        """The PPE assembly's four work arrays (``K.assemble_ppe_into``).  From ``KEPT_WORK_ROWS``
-        rows they are kept from step to step (grown by a quarter beyond the need when the neighbour
-        list outgrows them); below, each step takes fresh ones."""
-        need = int(K.ppe_work_size(self.neighbours.start, self.n_solve))
-        if self.n_solve < KEPT_WORK_ROWS:
-            return K.ppe_work_arrays(need)
-        if not self._ppe_work or len(self._ppe_work[0]) < need:
-            self._ppe_work = K.ppe_work_arrays(need + need // 4)
-        return self._ppe_work
 
     def pressure_gradient(self, shell: bool = True) -> np.ndarray:
         """(n_fluid, 2) <grad p> of the scene's gradient from the current pressure and positions.
@@ -601,15 +589,6 @@ class Simulation:
                 self.out.write_summary(summary)
         return summary
 
-
-KEPT_WORK_ROWS = 16_384
-"""From this many PPE rows the assembly's work arrays are kept between steps.  Fresh arrays come
-from malloc: below its mmap ceiling (32 MB) out of the heap, just freed and warm in cache, above it
-from the kernel, page-faulted in.  Measured on the dam break (2 threads, fresh and kept alternating
-in one process, README "Speed"): at 112k rows (slot values 58 MB, matrix data 41 MB) kept arrays
-take the assembly from 145-163 to 115-121 ms a step and the step from 694 to 644 ms (medians of
-three, a slow phase of the machine); at 640 rows fresh ones are faster (assembly 0.48 against 0.51
-ms), at 6k they are even."""
 
 _STEP_TIMERS = ("neighbours", "predict", "collision", "detect_surface", "ppe_assembly", "ppe_solve", "correct")
 

@@ -370,19 +370,3 @@ def test_order_keys_order_as_the_floats():
     order = np.argsort(keys, kind="stable")
     assert np.all(np.diff(x[order]) >= 0.0)
     assert np.array_equal(np.array([K._order_key(k) for k in keys]), bits)
-
-
-def test_ppe_assembly_refuses_work_arrays_too_short():
-    """``assemble_ppe_into`` writes into the caller's arrays without bounds checks: one shorter than
-    ``ppe_work_size`` is an error, not a write past its end."""
-    pos = np.array([[x * 0.01, y * 0.01] for x in range(6) for y in range(6)])
-    nl = NeighbourList(4.1 * 0.01, 0.005, len(pos), len(pos))
-    nl.update(pos)
-    size = int(K.ppe_work_size(nl.start, len(pos)))
-    status = np.full(len(pos), K.UNKNOWN, np.int8)
-    work = list(K.ppe_work_arrays(size))
-    args = (pos, *nl.arrays, len(pos), status, np.zeros(len(pos)), 4.1 * 0.01, 1.0, 0.0)
-    K.assemble_ppe_into(*args, *work)  # the exact size is enough
-    work[3] = np.empty(size - 1)
-    with pytest.raises(ValueError, match="ppe_work_size"):
-        K.assemble_ppe_into(*args, *work)

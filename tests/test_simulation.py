@@ -249,22 +249,3 @@ def test_freed_memory_is_kept_for_the_next_step_on_glibc():
         assert applied is True
     else:
         assert applied is False
-
-
-def test_kept_assembly_arrays_give_the_fresh_arrays_run(monkeypatch):
-    """Large systems keep the PPE assembly's work arrays between steps (``KEPT_WORK_ROWS``); the run
-    must be the same bit for bit as with fresh arrays each step, through neighbour-list rebuilds
-    that make the kept arrays grow (the column falls and spreads)."""
-    import mps._simulation as S
-
-    def run(kept_from: int) -> Simulation:
-        monkeypatch.setattr(S, "KEPT_WORK_ROWS", kept_from)
-        s = scene("dam_break", "geometry.d0=0.018250", "run.frames=false", "run.end_time=0.15")
-        sim = Simulation(s)
-        sim.run()
-        return sim
-
-    fresh, kept = run(10**9), run(0)
-    assert kept.neighbours.builds > 1 and len(kept._ppe_work[0]) > 0
-    assert np.array_equal(fresh.pos, kept.pos) and np.array_equal(fresh.p, kept.p)
-    assert fresh.steps == kept.steps and fresh.ppe == kept.ppe
