@@ -48,6 +48,9 @@ pools: |R| < 0.01, floor speeds of a few mm/s) has no floor current to speak of,
 noise, so it is not called plunging."""
 QT_PLUNGING_LIMIT = 0.25
 """Rajaratnam & Katopodis (1988): plunging flow for Qt < 0.25 (seed eq. (18))."""
+STILL_FRACTION = 0.1
+"""A row of the pool is still when its mean time-mean speed is under this fraction of the crest
+velocity: the seed's "sufficiently small" (Fig. 5, below y = 0.4 m) as the quiet-pool test reads it."""
 
 HEAD_SECTION = (0.65, 0.75)
 """The default head section, as fractions of the pool length (``Fishway.head_section``): downstream
@@ -265,6 +268,22 @@ def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray,
     if fw.quiet_below > 0:
         low = pool & (Y > 0) & (Y < fw.quiet_below) & np.isfinite(speed)
         quiet = float(speed[low].mean() / u_crest_mean) if low.any() and u_crest_mean > 0 else None
+    # Still layer (seed Fig. 5: "no large circulation reaching the floor"): the band-mean speed of
+    # each grid row of the pool below the crest, from the floor up; the still layer's top is the
+    # bottom of the first row at STILL_FRACTION of the crest velocity or more.
+    speed_rows = still_top = None
+    if u_crest_mean > 0:
+        rows = [j for j in range(len(yc)) if 0 < yc[j] < P]
+        prof = []
+        for j in rows:
+            col = speed[pool[:, j] & np.isfinite(speed[:, j]), j]
+            prof.append(float(col.mean() / u_crest_mean) if col.size else math.nan)
+        speed_rows = [[float(yc[j]), v] for j, v in zip(rows, prof, strict=True)]
+        still_top = float(P)
+        for j, v in zip(rows, prof, strict=True):
+            if np.isfinite(v) and v >= STILL_FRACTION:
+                still_top = max(0.0, float(yc[j] - 0.5 * field.cell))
+                break
     # Voids: the time-mean share of the pool below the crest that holds no water (the air pocket a
     # 2D VOF nappe seals; a single-phase particle model has none, its nappe is ventilated).
     below = pool & (Y > 0) & (Y < P)
@@ -288,6 +307,10 @@ def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray,
         "circulation_upstream": gamma_up,
         "circulation_main": gamma_main,
         "quiet_speed_ratio": quiet,
+        "still_layer_top": still_top,
+        "still_layer_rule": f"top of the rows from the floor up whose mean speed is under {STILL_FRACTION:g} of the "
+                            "crest velocity (0: the eddy reaches the floor)",
+        "speed_by_height": speed_rows,
         "void_fraction_below_crest": void,
         "surface_peak_x": float(xb[peak]),
         "surface_trough_x": float(xb[trough]),
@@ -457,6 +480,7 @@ def analyse_run(run_dir: str | Path, log=print) -> dict:
         f"x_impact = {out['x_impact']:.3f} m, circulation upstream {out['circulation_upstream']:.3g}, "
         f"main {out['circulation_main']:.3g} m^2/s"
         + (f", quiet ratio {out['quiet_speed_ratio']:.3f}" if out["quiet_speed_ratio"] is not None else "")
+        + (f", still below y = {out['still_layer_top']:.2f} m" if out["still_layer_top"] is not None else "")
     )
     log(f"pictures in {pdir}/ (velocity.png, surface.png, discharge.png, mean_velocity.png); fishway.json")
     return out

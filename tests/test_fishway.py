@@ -9,7 +9,16 @@ import numpy as np
 import pytest
 
 from mps import SceneError, Simulation
-from mps._fishway import REGIME_THRESHOLD, Snapshot, TimeMeanField, analyse, section_crossings, weir_coefficient
+from mps._fishway import (
+    REGIME_THRESHOLD,
+    STILL_FRACTION,
+    Snapshot,
+    TimeMeanField,
+    analyse,
+    flow_measures,
+    section_crossings,
+    weir_coefficient,
+)
 from mps._geometry import DUMMY, FLUID, WALL
 from mps._scene import dump_toml, scene_file_tree, scene_from_tree
 
@@ -181,6 +190,31 @@ def test_circulation_sign_of_a_solid_body_vortex():
         gamma = f.circulation(*box)
         area = 0.3 * 0.12
         assert gamma == pytest.approx(2 * omega * area, rel=0.1)  # cell-centre box edges: +-1 cell
+
+
+@pytest.mark.parametrize("stirred_from, expected", [(0.3, 0.3), (0.0, 0.0), (None, 0.54)],
+                         ids=["still-below-0.3", "stirred-to-the-floor", "still-to-the-crest"])
+def test_still_layer_top_of_a_layered_pool(stirred_from, expected):
+    """A streaming pool whose water moves at the crest velocity above ``stirred_from`` and at 1 %
+    of it below: the still layer's top is where the fast rows begin; a pool stirred to the floor
+    gives 0, one still up to the crest gives P."""
+    s = scene("streaming")
+    fw, d0 = s.fishway, s.geometry.d0
+    u_crest = 1.0
+    xs = np.arange(0.5 * d0, fw.pool_length - fw.weir_thickness, d0)
+    ys = np.arange(0.5 * d0, fw.weir_height, d0)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    pos = np.column_stack([X.ravel(), Y.ravel()])
+    fast = np.zeros(len(pos), bool) if stirred_from is None else pos[:, 1] >= stirred_from
+    u = np.where(fast, u_crest, 0.01 * u_crest)
+    f = TimeMeanField(fw, d0)
+    f.add(Snapshot(0.0, pos, np.column_stack([u, np.zeros_like(u)]), np.ones(len(pos))))
+    xb = np.array([0.1, 0.3])
+    m = flow_measures(fw, f, u_crest, xb, np.full_like(xb, fw.weir_height))
+    # Rows are 2 d0 tall and the layers' edge lies on a row edge, so the top is exact to round-off.
+    assert m["still_layer_top"] == pytest.approx(expected, abs=1e-9)
+    below = [v for y, v in m["speed_by_height"] if y < expected]
+    assert all(v < STILL_FRACTION for v in below)
 
 
 def _channel(drop: float, gravity_x: float, end_time: float):
