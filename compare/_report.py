@@ -167,6 +167,9 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
             metrics[f"field_regime_{n}"] = _metric(r["regime"], passed=r["regime"] == seed, R=r["R"],
                                                    rule=r["regime_criterion"])
         metrics[f"surface_peak_near_weir_{n}"] = _metric(peaks[n]["x"], height=peaks[n]["height"], unit="m")
+        # The lower pool (reported): how far up from the floor the water stays still (seed Fig. 5).
+        metrics[f"still_layer_top_{n}"] = _metric(r.get("still_layer_top"),
+                                                  quiet_speed_ratio=r.get("quiet_speed_ratio"), unit="m")
         if seed == "streaming":
             shape_ok = bool(dips_then_peaks(x, eta[n], *near_weir))
             metrics[f"surface_dips_then_peaks_{n}"] = _metric(
