@@ -273,17 +273,13 @@ def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray,
     # bottom of the first row at STILL_FRACTION of the crest velocity or more.
     speed_rows = still_top = None
     if u_crest_mean > 0:
-        rows = [j for j in range(len(yc)) if 0 < yc[j] < P]
-        prof = []
-        for j in rows:
-            col = speed[pool[:, j] & np.isfinite(speed[:, j]), j]
-            prof.append(float(col.mean() / u_crest_mean) if col.size else math.nan)
-        speed_rows = [[float(yc[j]), v] for j, v in zip(rows, prof, strict=True)]
-        still_top = float(P)
-        for j, v in zip(rows, prof, strict=True):
-            if np.isfinite(v) and v >= STILL_FRACTION:
-                still_top = max(0.0, float(yc[j] - 0.5 * field.cell))
-                break
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a row with no wet cell: NaN
+            row_mean = np.nanmean(np.where(pool, speed, np.nan), axis=0) / u_crest_mean
+        rows = np.flatnonzero((yc > 0) & (yc < P))
+        stirred = rows[row_mean[rows] >= STILL_FRACTION]
+        still_top = float(P) if stirred.size == 0 else max(0.0, float(yc[stirred[0]] - 0.5 * field.cell))
+        speed_rows = [[float(yc[j]), float(row_mean[j]) if np.isfinite(row_mean[j]) else None] for j in rows]
     # Voids: the time-mean share of the pool below the crest that holds no water (the air pocket a
     # 2D VOF nappe seals; a single-phase particle model has none, its nappe is ventilated).
     below = pool & (Y > 0) & (Y < P)
