@@ -5,9 +5,10 @@ slots, the Verlet list's slots).  glibc by default maps blocks that large afresh
 top of the heap once it is free, so the next step page-faults the same memory in again; in this
 project's virtual machines that cost about 15 % of a streaming step (``make bench``).
 
-Blocks above glibc's largest mmap threshold (32 MiB) were still mapped afresh: at 112k PPE rows
-the assembly's row slots and matrix data (58 and 41 MB), 23 000-25 000 minor faults a step.  With
-mmap off (``M_MMAP_MAX`` 0) they come from the heap too: measured on the dam break at 112k rows
+With mmap off (``M_MMAP_MAX`` 0) every block comes from the heap, so no mmap threshold is set.
+Raising the threshold to glibc's largest (32 MiB) instead, as until 2026-12-19, still mapped the
+larger blocks afresh: at 112k PPE rows the assembly's row slots and matrix data (58 and 41 MB),
+23 000-25 000 minor faults a step.  With mmap off: measured on the dam break at 112k rows
 (20 steps, three processes of each alternating, 2026-12-19), 420 faults a step, the assembly
 99-100 against 134-141 ms and the step 523-541 against 568-598 ms; at 640 rows no change.  glibc
 still maps memory where the heap cannot grow (other threads' arenas, a failed brk).
@@ -20,10 +21,8 @@ import ctypes
 # glibc's mallopt parameters (malloc.h).
 _M_TRIM_THRESHOLD = -1
 _M_TOP_PAD = -2
-_M_MMAP_THRESHOLD = -3
 _M_MMAP_MAX = -4
 
-_MMAP_THRESHOLD = 32 * 2**20  # glibc's largest: allocations below it come from the heap
 _TRIM_THRESHOLD = 256 * 2**20  # free memory at the heap's top kept up to this much
 _TOP_PAD = 16 * 2**20  # each heap growth asks for this much more
 
@@ -42,9 +41,8 @@ def keep_freed_memory() -> bool:
         else:
             mallopt.argtypes = (ctypes.c_int, ctypes.c_int)
             _applied = all(mallopt(param, value) == 1 for param, value in (
-                (_M_MMAP_THRESHOLD, _MMAP_THRESHOLD),
                 (_M_TRIM_THRESHOLD, _TRIM_THRESHOLD),
                 (_M_TOP_PAD, _TOP_PAD),
-                (_M_MMAP_MAX, 0),  # blocks above the threshold from the heap as well
+                (_M_MMAP_MAX, 0),  # no block is mapped afresh, whatever its size: all from the heap
             ))
     return _applied
