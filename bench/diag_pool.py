@@ -74,7 +74,8 @@ def vof_samples(case: Path, t0: float) -> list[dict]:
     """Per written time: cell centres, alpha-weighted areas, u and (when present) k, epsilon, nut."""
     from foamlib import FoamFieldFile
 
-    from openfoam_cases._build import cell_centres, read_case_info
+    from openfoam_cases import read_case_info
+    from openfoam_cases._build import cell_centres
     from openfoam_cases._foam import time_dirs
 
     c = cell_centres(case)

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ._report import CompareError, compare_runs
+from fishway import run_command
+from mps import SceneError
+
+from ._report import CompareError, compare_runs, print_summary
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -14,25 +17,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("vof_case", help="a finished interFoam case of the same scene (summary.json)")
     ap.add_argument("--out", required=True, help="folder for report.md, report.html, comparison.json, pictures/")
     a = ap.parse_args(argv)
-    try:
+
+    def work() -> int:
         c = compare_runs(a.mps_run, a.vof_case, a.out)
-    except (CompareError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    print_summary(c)
-    return 0 if c["passed"] else 1
+        print_summary(c)
+        return 0 if c["passed"] else 1
 
-
-def print_summary(c: dict) -> None:
-    """The judged metrics, one line each, for the end of make plunging / make streaming."""
-    print(f"{c['scene']}: MPS vs interFoam")
-    for name, m in c["metrics"].items():
-        if m["pass"] is None:
-            continue
-        v = m["value"]
-        val = f"{v:.4g}" if isinstance(v, float) else str(v)
-        tol = f" (tolerance {m['sense']} {m['tolerance']:g})" if m["tolerance"] is not None else ""
-        print(f"  {'pass' if m['pass'] else 'FAIL'}  {name} = {val}{tol}")
+    return run_command(work, errors=(CompareError, SceneError, FileNotFoundError))
 
 
 if __name__ == "__main__":

@@ -8,16 +8,24 @@ writes ``comparison.json`` (every metric by name: value, tolerance, pass), ``rep
 
 from __future__ import annotations
 
-import csv
-import json
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
+from fishway import (
+    atomic_write,
+    claim_folder,
+    html_text,
+    markdown_code,
+    markdown_text,
+    plot_text,
+    read_csv_rows,
+    read_json,
+    write_json,
+)
 from mps._fishway import QT_PLUNGING_LIMIT, REGIME_THRESHOLD, picture_times
-from mps._output import atomic_write, write_json
 from mps._scene import load_scene
 
 from . import _pictures as pics
@@ -45,6 +53,10 @@ TOL_VELOCITY_RMS = 0.3
 the same (a jet on the floor against one at the surface differs by about one crest velocity)."""
 
 
+MEASURES = ("q_crest", "Qt", "u_crest", "surface_x", "surface_mean", "regime", "R", "q_spread_1s",
+            "developed_period_s")
+"""What each solver's measures must hold for the comparison (a truncated file is named in one line)."""
+
 POOL_KEYS = ("slope", "pool_length", "weir_height", "weir_thickness", "fill_depth", "top")
 """The [fishway] keys that make the pool: both runs must agree on them (the analysis keys may differ)."""
 
@@ -60,8 +72,7 @@ def _need(path: Path, what: str) -> Path:
 
 
 def _series(path: Path) -> list[dict]:
-    with open(path, newline="") as f:
-        return [{k: float(v) for k, v in r.items() if v not in ("", None)} for r in csv.DictReader(f)]
+    return read_csv_rows(path, "a run's series")
 
 
 def _metric(value, tolerance=None, sense: str = "", passed=None, **extra) -> dict:
@@ -75,9 +86,15 @@ def _metric(value, tolerance=None, sense: str = "", passed=None, **extra) -> dic
     return {"value": value, "tolerance": tolerance, "sense": sense, "pass": passed, **extra}
 
 
-def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, log=print) -> dict:
+def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, log=print,
+                 inputs_sha256: str | None = None) -> dict:
+    """``inputs_sha256``: a fingerprint of the measures compared, kept in comparison.json (the
+    pipeline reuses the report while it is unchanged)."""
     start = time.perf_counter()
     mps_dir, vof_dir, out_dir = Path(mps_dir), Path(vof_dir), Path(out_dir)
+    for d in (mps_dir, vof_dir):
+        if out_dir.resolve() == d.resolve():
+            raise CompareError(f"--out {out_dir}: the folder of a run being compared; choose another (e.g. its parent)")
     scene = load_scene(_need(mps_dir / "scene.toml", "the MPS run's scene"))
     fw = scene.fishway
     if fw is None:
@@ -90,11 +107,13 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
     if not fw.seed_regime and vof_scene.fishway.seed_regime:
         fw = vof_scene.fishway
     results = {
-        "mps": json.loads(_need(mps_dir / "fishway.json", "run `python -m mps analyse` on it").read_text()),
-        "interFoam": json.loads(_need(vof_dir / "summary.json", "run `python -m openfoam_cases run`").read_text()),
+        "mps": read_json(_need(mps_dir / "fishway.json", "run `python -m mps analyse` on it"),
+                         "the MPS run's fishway measures", keys=MEASURES),
+        "interFoam": read_json(_need(vof_dir / "summary.json", "run `python -m openfoam_cases run`"),
+                               "the interFoam case's summary", keys=MEASURES),
     }
     closure = {"mps": _closure(scene, "mps"), "interFoam": _closure(vof_scene, "interFoam")}
-    mps_summary = json.loads(_need(mps_dir / "summary.json", "the MPS run's summary").read_text())
+    mps_summary = read_json(_need(mps_dir / "summary.json", "the MPS run's summary"), "the MPS run's summary")
     series = {"mps": _series(mps_dir / "series.csv"), "interFoam": _series(_need(vof_dir / "series.csv", "series"))}
     d0 = scene.geometry.d0
     t_dev = fw.developed_from
@@ -181,9 +200,9 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "interFoam_s": results["interFoam"].get("wall_time_s"),
         "comparison_s": None,
     }
-    out_dir.mkdir(parents=True, exist_ok=True)
+    claim_folder(out_dir, "compare", runs_inside=True)
     pdir = out_dir / "pictures"
-    title = scene.name
+    title = plot_text(scene.name)
     pairs = [(panels["mps"][w], panels["interFoam"][w]) for w in wanted
              if w in panels["mps"] and w in panels["interFoam"]]
     if pairs:
@@ -210,6 +229,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "cross_sections": profiles,
         "metrics": metrics,
         "passed": all(m["pass"] for m in metrics.values() if m["pass"] is not None),
+        "inputs_sha256": inputs_sha256,
     }
     write_json(out_dir / "comparison.json", comparison)
     md = report_markdown(comparison, results, pairs != [])
@@ -220,6 +240,18 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         + (f"{len(failed)} metric(s) outside tolerance: {', '.join(failed)}" if failed
            else "every metric within tolerance"))
     return comparison
+
+
+def print_summary(c: dict) -> None:
+    """The judged metrics, one line each, for the end of make plunging / make streaming."""
+    print(f"{c['scene']}: MPS vs interFoam")
+    for name, m in c["metrics"].items():
+        if m["pass"] is None:
+            continue
+        v = m["value"]
+        val = f"{v:.4g}" if isinstance(v, float) else str(v)
+        tol = f" (tolerance {m['sense']} {m['tolerance']:g})" if m["tolerance"] is not None else ""
+        print(f"  {'pass' if m['pass'] else 'FAIL'}  {name} = {val}{tol}")
 
 
 def _closure(scene, solver: str) -> str:
@@ -255,14 +287,15 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
     m = c["metrics"]
     res = c["resolution"]
     lines = [
-        f"# {c['scene']}: MPS and interFoam on the same periodic pool",
+        f"# {markdown_text(c['scene'])}: MPS and interFoam on the same periodic pool",
         "",
-        f"MPS run `{c['mps_run']}` (d0 = {res['mps_d0']} m, {res['mps_particles']} particles) and interFoam case "
-        f"`{c['interFoam_case']}` (dx = {res['interFoam_dx']} m, {res['interFoam_cells']} cells), both from the "
-        f"scene's `[fishway]` table, both from rest; measured over the developed period "
+        f"MPS run {markdown_code(c['mps_run'])} (d0 = {res['mps_d0']} m, {res['mps_particles']} particles) and "
+        f"interFoam case {markdown_code(c['interFoam_case'])} (dx = {res['interFoam_dx']} m, "
+        f"{res['interFoam_cells']} cells), both from the scene's `[fishway]` table, both from rest; measured over "
+        "the developed period "
         f"{c['developed_period_s']['mps'][0]:g}-{c['developed_period_s']['mps'][1]:g} s.  Seed regime: "
-        f"{c['seed_regime'] or 'none stated'}.  Turbulence: MPS {c['turbulence_closure']['mps']}, interFoam "
-        f"{c['turbulence_closure']['interFoam']}"
+        f"{c['seed_regime'] or 'none stated'}.  Turbulence: MPS {c['turbulence_closure']['mps']}, "
+        f"interFoam {c['turbulence_closure']['interFoam']}"
         + (" (different closures: the two solve different equations)."
            if c["turbulence_closure"]["mps"] != c["turbulence_closure"]["interFoam"] else "."),
         "",
@@ -329,5 +362,5 @@ def _html(md: str, title: str) -> str:
     body = markdown.markdown(md, extensions=["tables"])
     style = ("body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
              "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 8px}img{max-width:100%}")
-    return f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{title}</title><style>{style}</style></head>" \
-           f"<body>\n{body}\n</body></html>\n"
+    head = f"<meta charset='utf-8'><title>{html_text(title)}</title><style>{style}</style>"
+    return f"<!DOCTYPE html>\n<html><head>{head}</head><body>\n{body}\n</body></html>\n"

@@ -52,7 +52,7 @@ def mps_snapshots(run_dir: str | Path, t_min: float = -math.inf) -> Iterator[Sna
 
 def vof_snapshots(case_dir: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
     """The water cells (alpha >= 0.5) of an interFoam case at its written times >= t_min."""
-    from openfoam_cases._build import read_case_info
+    from openfoam_cases import read_case_info
     from openfoam_cases._results import water_snapshots
 
     dx = read_case_info(Path(case_dir))["dx"]

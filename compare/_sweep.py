@@ -29,7 +29,9 @@ from concurrent.futures import as_completed as local_as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from fishway import RunFileError, read_json
 from mps._output import atomic_write
+from mps._scene import dump_toml, scene_file_tree
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULT = "result.json"
@@ -72,15 +74,14 @@ def run_case(case: Case, root: str | Path) -> dict:
     """Run one case (or read back its finished result); never raises for a failed run."""
     folder = Path(root) / "cases" / case.id
     done = folder / RESULT
-    if done.exists():
-        if not scene_changed(case, folder):
-            return json.loads(done.read_text())
+    if folder.exists() and scene_changed(case, folder):  # a run of an older scene: kept aside, not lost
         stale = Path(root) / "stale" / f"{case.id}__{time.strftime('%Y%m%dT%H%M%S')}"
         stale.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(str(folder), str(stale))
-    if folder.exists():  # an interrupted attempt: start it again whole
-        shutil.rmtree(folder)
-    folder.mkdir(parents=True)
+    finished = read_result(done)
+    if finished is not None:
+        return finished
+    folder.mkdir(parents=True, exist_ok=True)  # new, or an interrupted attempt: its run resumes
     start = time.perf_counter()
     try:
         measured = _run_mps(case, folder) if case.solver == "mps" else _run_vof(case, folder)
@@ -92,6 +93,16 @@ def run_case(case: Case, root: str | Path) -> dict:
                   elapsed_s=time.perf_counter() - start, host=os.uname().nodename)
     atomic_write(done, json.dumps(result, indent=2))
     return result
+
+
+def read_result(path: Path) -> dict | None:
+    """A finished case's result.json, or None where there is none or it is damaged (run again)."""
+    if not path.exists():
+        return None
+    try:
+        return read_json(path, "a sweep case's result", keys=("status",))
+    except RunFileError:
+        return None
 
 
 def _mps_sets(case: Case) -> list[str]:
@@ -112,34 +123,40 @@ def scene_changed(case: Case, folder: Path) -> bool:
     comments or layout do not count; for interFoam also whether its case was generated in an older
     format (``openfoam_cases._case.CASE_FORMAT``: the generator changed what it computes).  A failed
     case, which may have no run folder, is never stale (``retry_failed`` runs it again)."""
-    from mps._scene import SceneError, dump_toml, load_scene, scene_file_tree
+    from mps._scene import SceneError, load_scene
     from openfoam_cases._case import CASE_FORMAT
 
     ran = _ran_scene(case, folder)
     if not ran.exists():
         return False
     if case.solver == "interFoam":
-        info = json.loads((ran.parent / "case.json").read_text()) if (ran.parent / "case.json").exists() else {}
+        settings = ran.parent / "case.json"
+        try:
+            info = read_json(settings, "the case's settings") if settings.exists() else {}
+        except RunFileError:
+            return True  # a damaged case: run it again
         if info.get("case_format", 1) != CASE_FORMAT[info.get("kind", "periodic")]:  # the periodic pool has no kind
             return True
     sets = _mps_sets(case) if case.solver == "mps" else list(case.sets)
-
-    def solved(scene) -> str:
-        tree = scene_file_tree(scene)
-        if case.solver == "interFoam":
-            tree.pop("numerics", None)  # MPS's numerics: the interFoam case is generated without them
-            turb = tree.get("effects", {}).get("turbulence")
-            # The closure as the case runs it: none if it is MPS's alone; who else runs it is not its.
-            if isinstance(turb, dict) and "interFoam" not in turb.pop("solvers", ("interFoam",)):
-                tree["effects"].pop("turbulence")
-        return dump_toml(tree)
-
     try:
-        now = solved(load_scene(ROOT / case.scene, sets))
-        then = solved(load_scene(ran))
+        now = solved_scene(load_scene(ROOT / case.scene, sets), case.solver)
+        then = solved_scene(load_scene(ran), case.solver)
     except SceneError:
         return True  # the old scene no longer even loads: it is certainly not today's
     return now != then
+
+
+def solved_scene(scene, solver: str) -> str:
+    """The scene as ``solver`` ('mps' or 'interFoam') solves it, as TOML text: two runs solve the same
+    scene when these agree (comments, layout and, for interFoam, MPS's numerics do not count)."""
+    tree = scene_file_tree(scene)
+    if solver == "interFoam":
+        tree.pop("numerics", None)  # MPS's numerics: the interFoam case is generated without them
+        turb = tree.get("effects", {}).get("turbulence")
+        # The closure as the case runs it: none if it is MPS's alone; who else runs it is not its.
+        if isinstance(turb, dict) and "interFoam" not in turb.pop("solvers", ("interFoam",)):
+            tree["effects"].pop("turbulence")
+    return dump_toml(tree)
 
 
 def _scene_sets(case: Case) -> list[str]:
@@ -158,8 +175,13 @@ def _run_mps(case: Case, folder: Path) -> dict:
     warm = Simulation(scene, log=lambda m: None)
     warm.step(warm.nominal_dt())  # compile / cache load, untimed
     del warm
-    with open(folder / "log.mps", "w") as logf:
-        sim = Simulation(scene, out=folder / "run", log=lambda m: print(m, file=logf, flush=True))
+    run = folder / "run"
+    with open(folder / "log.mps", "a") as logf:
+        log = lambda m: print(m, file=logf, flush=True)  # noqa: E731
+        if (run / "scene.toml").exists():  # an interrupted attempt of this scene: resumed (wall time summed)
+            sim = Simulation.resume(run, log=log)
+        else:
+            sim = Simulation.start(scene, run, force=True, log=log)
         summary = sim.run()
     if summary["status"] != "completed":
         raise RuntimeError(f"MPS run ended {summary['status']}")
@@ -203,7 +225,11 @@ def _run_vof(case: Case, folder: Path) -> dict:
     from openfoam_cases import build_case
     from openfoam_cases._run import run_case as run_foam
 
-    c = build_case(ROOT / case.scene, case.resolution, folder / "case", list(case.sets), case.end_time)
+    c = folder / "case"
+    if not (c / "case.json").exists():  # else an interrupted attempt of this scene: resumed
+        if c.exists():
+            shutil.rmtree(c)  # a build cut short
+        c = build_case(ROOT / case.scene, case.resolution, c, list(case.sets), case.end_time)
     s = run_foam(c, np=1, progress=False, log=lambda m: None)
     out = {"wall_time_s": s["wall_time_s"], "cells": s["cells"], "threads": 1, "run": str(c)}
     if case.group in ("plunging", "streaming"):
@@ -230,14 +256,15 @@ def execute(cases: list[Case], root: str | Path, workers: int | None = None, sch
     if retry_failed:
         for c in cases:
             f = root / "cases" / c.id / RESULT
-            if f.exists() and json.loads(f.read_text()).get("status") == "failed":
+            if (read_result(f) or {}).get("status") == "failed":
                 f.unlink()
     results: dict[str, dict] = {}
     todo = []
     for c in cases:
         f = root / "cases" / c.id / RESULT
-        if f.exists() and not scene_changed(c, f.parent):
-            results[c.id] = json.loads(f.read_text())
+        finished = read_result(f)
+        if finished is not None and not scene_changed(c, f.parent):
+            results[c.id] = finished
         else:
             todo.append(c)  # run_case moves a finished case of an older scene to stale/ first
     bar = None

@@ -13,10 +13,12 @@ import argparse
 import json
 import os
 import platform
+import shlex
 import sys
 import time
 from pathlib import Path
 
+from fishway import RunFileError, claim_folder
 from mps._output import atomic_write
 from mps._validation import RELEASE_SHIFT_T
 
@@ -48,7 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--retry-failed", action="store_true", help="run the cases that failed before again")
     ap.add_argument("--record", default=None, metavar="JSON", help="write the figures into this bench file")
     ap.add_argument("--no-progress", action="store_true")
-    a = ap.parse_args(argv)
+    try:  # make passes ACCURACY_ARGS through the environment, split here as a shell would, never run
+        extra = shlex.split(os.environ.get("FISHWAY_ACCURACY_ARGS", ""))
+    except ValueError as e:
+        print(f"error: FISHWAY_ACCURACY_ARGS: {e}", file=sys.stderr)
+        return 2
+    a = ap.parse_args((sys.argv[1:] if argv is None else list(argv)) + extra)
     if a.workers is not None and a.workers < 1:
         print(f"error: --workers must be >= 1, got {a.workers}", file=sys.stderr)
         return 2
@@ -56,6 +63,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: --scheduler must be an address like tcp://host:8786, got {a.scheduler!r}", file=sys.stderr)
         return 2
     out = Path(a.out)
+    try:
+        claim_folder(out, "accuracy")
+    except RunFileError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     cases = plan(quick=a.quick, scenes=tuple(a.scenes))
     start = time.perf_counter()
     results = execute(cases, out, workers=a.workers, scheduler=a.scheduler, retry_failed=a.retry_failed,

@@ -2,9 +2,10 @@
 (Gotoh, Sakai & Shibahara), driven by scene files."""
 
 from ._effects import EFFECTS
+from ._fishway import analyse_run
 from ._pressure import PRESSURE_SOLVERS
 from ._scene import Scene, SceneError, load_scene
-from ._simulation import Constants, Simulation, SimulationError
+from ._simulation import Constants, RunInterrupted, Simulation, SimulationError
 from ._stages import GRADIENTS, SOURCES
 from ._validation import front_error, martin_moyce
 
@@ -14,10 +15,12 @@ __all__ = [
     "PRESSURE_SOLVERS",
     "SOURCES",
     "Constants",
+    "RunInterrupted",
     "Scene",
     "SceneError",
     "Simulation",
     "SimulationError",
+    "analyse_run",
     "front_error",
     "load_scene",
     "martin_moyce",

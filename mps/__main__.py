@@ -9,37 +9,37 @@ import argparse
 import json
 import sys
 
+from fishway import nonnegative_float, positive_int, run_command
+
 from ._scene import SceneError, load_scene
+from ._simulation import Simulation, SimulationError
 
 
 def _stability(args) -> int:
+    return run_command(lambda: _probe(args), errors=(SceneError, SimulationError, FileNotFoundError))
+
+
+def _probe(args) -> int:
     from pathlib import Path
 
+    from tqdm import tqdm
+
     from ._output import write_json
-    from ._simulation import SimulationError
     from ._stability import budget_lines, energy_budget, probe
 
-    try:
-        scene = load_scene(args.scene, args.overrides)
-        from tqdm import tqdm
+    scene = load_scene(args.scene, args.overrides)
+    with tqdm(total=1, desc="jacobian", unit="col", file=sys.stderr, leave=False) as bar:
+        def tick(k, n):
+            bar.total = n
+            bar.update(k - bar.n)
 
-        with tqdm(total=1, desc="jacobian", unit="col", file=sys.stderr, leave=False) as bar:
-            def tick(k, n):
-                bar.total = n
-                bar.update(k - bar.n)
-
-            if args.budget is not None:
-                budget = energy_budget(scene, mode=args.budget, settle_steps=args.settle_steps, progress=tick)
-            else:
-                report = probe(scene, settle_steps=args.settle_steps, n_modes=args.modes, progress=tick)
-    except (SceneError, SimulationError, FileNotFoundError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    if args.budget is not None:
-        print("\n".join(budget_lines(budget)))
-        if args.out:
-            write_json(Path(args.out), budget)
-        return 0
+        if args.budget is not None:
+            budget = energy_budget(scene, mode=args.budget, settle_steps=args.settle_steps, progress=tick)
+            print("\n".join(budget_lines(budget)))
+            if args.out:
+                write_json(Path(args.out), budget)
+            return 0
+        report = probe(scene, settle_steps=args.settle_steps, n_modes=args.modes, progress=tick)
     print("\n".join(report.lines()))
     if args.out:
         write_json(Path(args.out), report.as_dict())
@@ -53,12 +53,16 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("scene", nargs="?", help="scene TOML file")
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                      help="override a scene value (repeatable)")
-    run.add_argument("--out", help="run directory (created)")
+    run.add_argument("--out", help="run folder: new, empty, or a run stopped before its first checkpoint")
+    run.add_argument("--force", action="store_true",
+                     help="start the run again in an --out that holds a run (or write beside files the suite did "
+                          "not write there)")
     run.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     run.add_argument("--initial-vof", metavar="CASE", help="start from an interFoam case's water (alpha >= 0.5) "
-                     "and velocity instead of the scene's water at rest (mps._initial)")
-    run.add_argument("--initial-time", type=float, default=0.0, metavar="T",
+                     "and velocity instead of the scene's water at rest (mps._initial); the case must be of "
+                     "the same pool")
+    run.add_argument("--initial-time", type=nonnegative_float, default=0.0, metavar="T",
                      help="with --initial-vof: the case's first written time >= T s (default 0)")
     plan = sub.add_parser("plan", help="print the assembled step of a scene without running it")
     plan.add_argument("scene")
@@ -68,8 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     st = sub.add_parser("stability", help="eigenvalues of the step about the scene's water at rest")
     st.add_argument("scene")
     st.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
-    st.add_argument("--settle-steps", type=int, default=500, help="steps at rest before the probe (default 500)")
-    st.add_argument("--modes", type=int, default=6, help="modes to list (default 6)")
+    st.add_argument("--settle-steps", type=positive_int, default=500,
+                    help="steps at rest before the probe (default 500)")
+    st.add_argument("--modes", type=positive_int, default=6, help="modes to list (default 6)")
     st.add_argument("--out", metavar="FILE.json", help="also write the report as JSON")
     st.add_argument("--budget", type=int, metavar="MODE", default=None,
                     help="instead: the energy budget of the MODE-th fastest mode (0 the fastest), term by term")
@@ -79,66 +84,58 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "analyse":
         from ._fishway import analyse_run
 
-        try:
+        def analyse() -> int:
             analyse_run(args.run_dir, log=lambda m: print(m, file=sys.stderr))
-        except (SceneError, FileNotFoundError, ValueError) as e:
-            print(f"error: {e}", file=sys.stderr)
-            return 2
-        return 0
-
-    from ._simulation import Simulation, SimulationError
-
-    out = getattr(args, "resume", None) or getattr(args, "out", None)
-    try:
-        if args.command == "plan":
-            sim = Simulation(load_scene(args.scene, args.overrides))
-            print("\n".join(sim.plan()))
             return 0
-        if args.resume:
-            if args.scene or args.overrides or args.out:
-                ap.error("--resume DIR takes no scene, --set or --out (the run keeps its own scene.toml)")
-            sim = Simulation.resume(args.resume, progress=not args.no_progress)
-            out = args.resume
+
+        return run_command(analyse, errors=(SceneError, FileNotFoundError, ValueError))
+    if args.command == "run" and args.resume and (args.scene or args.overrides or args.out or args.force):
+        ap.error("--resume DIR takes no scene, --set, --out or --force (the run keeps its own scene.toml)")
+    if args.command == "run" and not args.resume and (not args.scene or not args.out):
+        ap.error("run needs SCENE and --out DIR (or --resume DIR)")
+    if args.command == "run" and args.initial_vof is None and args.initial_time:
+        ap.error("--initial-time goes with --initial-vof")
+    return run_command(lambda: _run(args), errors=(SceneError,), failures=(SimulationError,),
+                       resume=f"continue from the last checkpoint with: python -m mps run --resume "
+                              f"{args.resume or args.out}",
+                       failure_note="outputs so far and the last checkpoint are in the run folder")
+
+
+def _run(args) -> int:
+    log = lambda m: print(m, file=sys.stderr)  # noqa: E731
+    if args.command == "plan":
+        sim = Simulation(load_scene(args.scene, args.overrides))
+        print("\n".join(sim.plan()))
+        return 0
+    if args.resume:
+        sim = Simulation.resume(args.resume, progress=not args.no_progress, log=log)
+        out = args.resume
+        if sim.completed:
+            sim.close()
+            print(f"{out}: the run is complete (t = {sim.t:.6g} s); nothing to resume", file=sys.stderr)
+            return 0
+        if sim.steps:
             print(f"resuming {out} at t = {sim.t:.6g} s (step {sim.steps})", file=sys.stderr)
-        else:
-            if not args.scene or not args.out:
-                ap.error("run needs SCENE and --out DIR (or --resume DIR)")
-            scene = load_scene(args.scene, args.overrides)
-            from ._output import RunDirectory
+    else:
+        scene = load_scene(args.scene, args.overrides)
+        initial = None
+        if args.initial_vof:
+            from ._geometry import build_particles
+            from ._initial import sample_water, vof_water
 
-            if RunDirectory(args.out).holds_run():
-                print(f"error: {args.out} already holds a run; continue it with --resume {args.out} "
-                      "or choose another --out", file=sys.stderr)
-                return 2
-            initial = None
-            if args.initial_vof:
-                from ._geometry import build_particles
-                from ._initial import sample_water, vof_water
-
-                t0, points, velocity, dx = vof_water(args.initial_vof, args.initial_time)
-                pos, vel = sample_water(scene, build_particles(scene), points, velocity, dx)
-                initial = (pos, vel, f"{len(pos)} particles from interFoam {args.initial_vof} at t = {t0:g} s "
-                                     f"({len(points)} water cells, dx = {dx:g} m)")
-            sim = Simulation(scene, out=args.out, progress=not args.no_progress, initial=initial)
-            out = args.out
-        summary = sim.run()
-    except SceneError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except FileNotFoundError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except SimulationError as e:
-        print(f"error: {e}\n(outputs so far and the last checkpoint are in the run directory)", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        print(f"\ninterrupted; continue with: python -m mps run --resume {out}", file=sys.stderr)
-        return 130
+            t0, points, velocity, dx = vof_water(args.initial_vof, args.initial_time, scene)
+            pos, vel = sample_water(scene, build_particles(scene), points, velocity, dx)
+            initial = (pos, vel, f"{len(pos)} particles from interFoam {args.initial_vof} at t = {t0:g} s "
+                                 f"({len(points)} water cells, dx = {dx:g} m)")
+        sim = Simulation.start(scene, args.out, force=args.force, progress=not args.no_progress, log=log,
+                               initial=initial)
+        out = args.out
+    summary = sim.run()
     if sim.scene.fishway is not None and sim.scene.run.frames and summary["status"] == "completed":
         from ._fishway import analyse_run
 
         try:
-            analyse_run(out, log=lambda m: print(m, file=sys.stderr))
+            analyse_run(out, log=log)
         except ValueError as e:  # too short a run for a developed period: say so, keep the run
             print(f"note: no fishway analysis ({e})", file=sys.stderr)
     d = summary["diagnostics"]

@@ -36,6 +36,8 @@ from typing import TYPE_CHECKING, Iterable, Iterator
 
 import numpy as np
 
+from fishway import RunFileError, plot_text, read_csv_rows
+
 if TYPE_CHECKING:  # pragma: no cover
     from ._scene import Scene
     from ._simulation import Simulation
@@ -137,14 +139,24 @@ def read_frames(run_dir: str | Path, t_min: float = -math.inf) -> Iterator[Snaps
     pvd = run_dir / "frames.pvd"
     if not pvd.exists():
         raise FileNotFoundError(f"{pvd}: no frames (was the run made with run.frames = false?)")
-    entries = sorted((float(d.get("timestep")), d.get("file")) for d in ET.parse(pvd).getroot().iter("DataSet"))
+    try:
+        entries = sorted((float(d.get("timestep")), d.get("file"))
+                         for d in ET.parse(pvd).getroot().iter("DataSet"))
+    except (ET.ParseError, TypeError, ValueError) as e:
+        raise RunFileError(f"{pvd}: not a whole frame index ({e}); run python -m mps run --resume on the run") from None
     for t, rel in entries:
         if t < t_min - 1e-9:
             continue
-        m = meshio.read(run_dir / rel)
-        fluid = m.point_data["kind"] == 0
-        yield Snapshot(t, m.points[fluid, :2], m.point_data["velocity"][fluid, :2],
-                       m.point_data["number_density"][fluid])
+        path = run_dir / rel
+        try:
+            m = meshio.read(path)
+            fluid = m.point_data["kind"] == 0
+            snap = Snapshot(t, m.points[fluid, :2], m.point_data["velocity"][fluid, :2],
+                            m.point_data["number_density"][fluid])
+        except Exception as e:  # meshio raises many kinds on a cut or foreign file
+            raise RunFileError(f"{path}: not a frame this run wrote ({type(e).__name__}: "
+                               f"{str(e).splitlines()[0] if str(e) else ''})") from None
+        yield snap
 
 
 # ---------------------------------------------------------------------------------------------
@@ -424,13 +436,10 @@ def analyse(scene: "Scene", rows: list[dict], snapshots: Iterable[Snapshot], n0:
 
 
 def read_series(run_dir: str | Path) -> list[dict]:
-    import csv
-
     path = Path(run_dir) / "series.csv"
     if not path.exists():
         raise FileNotFoundError(f"{path}: no series (not a run directory?)")
-    with open(path, newline="") as f:
-        return [{k: float(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
+    return read_csv_rows(path, "the run's series")
 
 
 def picture_times(fw, end_time: float) -> list[float]:
@@ -469,7 +478,7 @@ def analyse_run(run_dir: str | Path, log=print) -> dict:
     out = {"scene": scene.name, **result}
     write_json(run_dir / "fishway.json", out)
     pdir = run_dir / "pictures"
-    pics.fishway_pictures(pdir, fw, scene.name, out, rows, field, panels)
+    pics.fishway_pictures(pdir, fw, plot_text(scene.name), out, rows, field, panels)
     log(
         f"{scene.name}: q = {out['q_crest']:.4g} m^2/s (mid-pool {out['q_mid_pool']:.4g}), Qt = {out['Qt']:.3f} "
         f"({out['Qt_says']} by Qt), regime from the field: {out['regime']} (R = {out['R']:.2f}); "

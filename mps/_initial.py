@@ -51,14 +51,41 @@ def sample_water(scene: Scene, particles: Particles, points: np.ndarray, velocit
     return sites[wet], velocity[nearest[wet]]
 
 
-def vof_water(case: str | Path, time: float) -> tuple[float, np.ndarray, np.ndarray, float]:
-    """(t, points, velocity, dx) of an interFoam case's water cells at its first written time >= time."""
-    from openfoam_cases._build import read_case_info
+GEOMETRY_KEYS = ("slope", "pool_length", "weir_height", "weir_thickness", "top")
+"""The [fishway] keys that make the pool an initial state must come from (its water may differ)."""
+
+
+def geometry_mismatch(scene: Scene, other: Scene) -> str | None:
+    """Why ``other``'s water cannot start ``scene`` (another pool or tank), or None."""
+    if (scene.fishway is None) != (other.fishway is None):
+        return "one is a fishway pool, the other a tank"
+    if scene.fishway is not None:
+        for key in GEOMETRY_KEYS:
+            a, b = getattr(scene.fishway, key), getattr(other.fishway, key)
+            if not math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12):
+                return f"fishway.{key} = {b:g} there, {a:g} here"
+        return None
+    ga, gb = scene.geometry, other.geometry
+    if (ga.tank, ga.solid) != (gb.tank, gb.solid):
+        return "geometry.tank or geometry.solid differ"
+    return None
+
+
+def vof_water(case: str | Path, time: float, scene: Scene | None = None) -> tuple[float, np.ndarray, np.ndarray, float]:
+    """(t, points, velocity, dx) of an interFoam case's water cells at its first written time >= time;
+    with ``scene``, the case must be of the same pool (``geometry_mismatch``)."""
+    from openfoam_cases import read_case_info
     from openfoam_cases._results import water_snapshots
+
+    from ._scene import load_scene
 
     case = Path(case)
     if not (case / "case.json").exists():
         raise FileNotFoundError(f"{case}: not an interFoam case of this project (no case.json)")
+    if scene is not None:
+        why = geometry_mismatch(scene, load_scene(case / "scene.toml"))
+        if why is not None:
+            raise SceneError(f"--initial-vof {case}: a case of another geometry ({why})")
     dx = float(read_case_info(case)["dx"])
     for t, snap in water_snapshots(case, time):
         return t, snap.pos, snap.vel, dx

@@ -1,63 +1,32 @@
 """A run directory: scene, series, frames (.vtu + .pvd for ParaView), summary and checkpoint.
 
-Every file is written atomically (to a temporary name in the same folder, then renamed), so an
-interrupted run never leaves a half-written file.
+Every file is written atomically with the user's umask (``fishway``), so an interrupted run never
+leaves a half-written file; every file read back is checked and a bad one named in one line.
 """
 
 from __future__ import annotations
 
-import csv
 import io
 import json
-import os
-import tempfile
+import shutil
 from pathlib import Path
 
 import meshio
 import numpy as np
 
+from fishway import (
+    RunFileError,
+    atomic_write,
+    folder_tool,
+    read_npz,
+    require_finite,
+    to_jsonable,
+    write_atomically,
+    write_csv,
+    write_json,
+)
 
-def atomic_write(path: Path, data: bytes | str) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_json(path: Path, obj) -> None:
-    atomic_write(path, json.dumps(obj, indent=2, sort_keys=False, default=_jsonable) + "\n")
-
-
-def write_csv(path: Path, rows: list[dict]) -> None:
-    """Rows (dicts) as CSV, columns in first-seen order, floats at full precision; atomic."""
-    if not rows:
-        return
-    cols = list(rows[0].keys())
-    for r in rows[1:]:
-        cols += [c for c in r if c not in cols]
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
-    atomic_write(path, buf.getvalue())
-
-
-def _jsonable(o):
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, (np.floating,)):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o)}")
+__all__ = ["RunDirectory", "atomic_write", "write_csv", "write_json"]
 
 
 class RunDirectory:
@@ -66,6 +35,11 @@ class RunDirectory:
     SUMMARY = "summary.json"
     CHECKPOINT = "checkpoint.npz"
     PVD = "frames.pvd"
+    FRAMES = "frames"
+    INITIAL = "initial_state.npz"
+    """Where a run that did not start from the scene's water at rest keeps its initial particles."""
+    OUTPUTS = (SERIES, SUMMARY, CHECKPOINT, PVD, FRAMES, "fishway.json", "pictures")
+    """What a run writes after its scene (and initial state): cleared when a run starts again."""
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
@@ -73,29 +47,35 @@ class RunDirectory:
     def holds_run(self) -> bool:
         return any((self.path / f).exists() for f in (self.SCENE, self.CHECKPOINT, self.SUMMARY))
 
+    def is_mps_run(self) -> bool:
+        return self.path.is_dir() and folder_tool(self.path) == "mps"
+
+    def has_checkpoint(self) -> bool:
+        return (self.path / self.CHECKPOINT).exists()
+
+    def clear_outputs(self) -> None:
+        """Remove what an earlier run in this folder wrote after its scene (a run started again)."""
+        for name in self.OUTPUTS:
+            p = self.path / name
+            if p.is_dir():
+                shutil.rmtree(p)
+            elif p.exists():
+                p.unlink()
+
     def write_scene(self, toml_text: str) -> None:
         atomic_write(self.path / self.SCENE, toml_text)
 
     def write_series(self, rows: list[dict]) -> None:
         write_csv(self.path / self.SERIES, rows)
 
-    def write_frame(self, index: int, t: float, points: np.ndarray, point_data: dict, frames: list) -> None:
+    def write_frame(self, index: int, t: float, points: np.ndarray, point_data: dict, frames: list) -> list:
         """Write frames/frame_NNNNN.vtu and rewrite the .pvd index (frames: list of (t, relpath))."""
-        rel = f"frames/frame_{index:05d}.vtu"
-        target = self.path / rel
-        target.parent.mkdir(parents=True, exist_ok=True)
+        rel = f"{self.FRAMES}/frame_{index:05d}.vtu"
         pts3 = np.zeros((len(points), 3))
         pts3[:, :2] = points
         mesh = meshio.Mesh(pts3, [("vertex", np.arange(len(points)).reshape(-1, 1))], point_data=point_data)
-        fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=".frame.", suffix=".vtu")
-        os.close(fd)
-        try:
-            meshio.write(tmp, mesh, file_format="vtu", binary=True)
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        write_atomically(self.path / rel, lambda tmp: meshio.write(tmp, mesh, file_format="vtu", binary=True),
+                         suffix=".vtu")
         frames = [f for f in frames if f[1] != rel] + [(t, rel)]
         frames.sort()
         lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
@@ -109,11 +89,8 @@ class RunDirectory:
 
     def write_checkpoint(self, arrays: dict, meta: dict) -> None:
         buf = io.BytesIO()
-        np.savez(buf, meta=np.array(json.dumps(meta, default=_jsonable)), **arrays)
+        np.savez(buf, meta=np.array(json.dumps(meta, default=to_jsonable)), **arrays)
         atomic_write(self.path / self.CHECKPOINT, buf.getvalue())
-
-    INITIAL = "initial_state.npz"
-    """Where a run that did not start from the scene's water at rest keeps its initial particles."""
 
     def write_initial(self, pos: np.ndarray, vel: np.ndarray, origin: str) -> None:
         buf = io.BytesIO()
@@ -125,14 +102,30 @@ class RunDirectory:
         path = self.path / self.INITIAL
         if not path.exists():
             return None
-        with np.load(path) as z:
-            return z["pos"], z["vel"], str(z["origin"])
+        what = "the run's initial state"
+        z = read_npz(path, what, keys=("pos", "vel", "origin"))
+        pos, vel = z["pos"], z["vel"]
+        if pos.ndim != 2 or pos.shape[1:] != (2,) or vel.shape != pos.shape or not len(pos):
+            raise RunFileError(f"{path}: pos and vel must be (n, 2) arrays of one n > 0 ({what})")
+        require_finite(path, {"pos": pos, "vel": vel}, what)
+        return pos, vel, str(z["origin"])
 
     def read_checkpoint(self) -> tuple[dict, dict]:
+        """The checkpoint's arrays and its metadata, checked: every array the run needs is there,
+        finite, and the metadata is whole (a truncated or edited checkpoint is named in one line)."""
         path = self.path / self.CHECKPOINT
-        if not path.exists():
-            raise FileNotFoundError(f"{path}: no checkpoint to resume from")
-        with np.load(path) as z:
-            meta = json.loads(str(z["meta"]))
-            arrays = {k: z[k] for k in z.files if k != "meta"}
+        what = "the run's checkpoint; resume from an earlier copy or run the scene again"
+        arrays = read_npz(path, what, keys=("meta", "pos", "vel", "p", "n", "status", "passes"))
+        try:
+            meta = json.loads(str(arrays.pop("meta")))
+        except json.JSONDecodeError:
+            raise RunFileError(f"{path}: its metadata is not valid JSON ({what})") from None
+        need = ("t", "steps", "output_index", "rows", "frames", "n_total")
+        if not isinstance(meta, dict) or any(k not in meta for k in need):
+            raise RunFileError(f"{path}: its metadata lacks {', '.join(k for k in need if k not in meta)} ({what})")
+        require_finite(path, arrays, what)
+        for key in ("t", "dt_last", "wall_time"):
+            v = meta.get(key, 0.0)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise RunFileError(f"{path}: its metadata's {key} = {v!r} is not a finite number ({what})")
         return arrays, meta

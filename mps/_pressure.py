@@ -65,6 +65,14 @@ class Solver:
     def reset(self) -> None:
         pass
 
+    def state(self) -> dict[str, np.ndarray]:
+        """What a checkpoint must keep for the next solve to be the uninterrupted run's, bit for bit
+        (nothing for a stateless solver)."""
+        return {}
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
+        pass
+
 
 class ReusedSetup(Solver):
     """Book-keeping for a preconditioner set up once and reused over steps: the matrix changes a
@@ -121,6 +129,27 @@ class ReusedSetup(Solver):
         self.since_setup.append(iterations)
         return iterations
 
+    def state(self) -> dict[str, np.ndarray]:
+        if self.size is None:
+            return {}
+        return {"size": np.array(self.size), "age": np.array(self.age), "setups": np.array(self.setups),
+                "since_setup": np.array(self.since_setup, np.int64), **self.setup_state()}
+
+    def load_state(self, arrays: dict[str, np.ndarray]) -> None:
+        if "size" not in arrays:
+            self.size = None
+            return
+        self.size, self.age, self.setups = int(arrays["size"]), int(arrays["age"]), int(arrays["setups"])
+        self.since_setup = [int(i) for i in arrays["since_setup"]]
+        self.load_setup_state(arrays)
+
+    def setup_state(self) -> dict[str, np.ndarray]:
+        """The set-up itself, as arrays (each solver's own)."""
+        raise NotImplementedError
+
+    def load_setup_state(self, arrays: dict[str, np.ndarray]) -> None:
+        raise NotImplementedError
+
 
 @register("pcg_jacobi")
 class JacobiCG(Solver):
@@ -165,14 +194,33 @@ if pyamg is not None:
 
         max_age = 40
 
+        def _hierarchy(self, a):
+            """pyamg's set-up draws a random start vector for its spectral radius estimate: drawn
+            from a fixed seed (the caller's global random state put back), so that a set-up is
+            the same in every run and can be rebuilt from its matrix on resume."""
+            saved = np.random.get_state()
+            try:
+                np.random.seed(0)
+                return pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=300)
+            finally:
+                np.random.set_state(saved)
+
         def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
             a = _matrix(indptr, indices, data)
             fresh = self.needs_setup(a.shape[0])
             if fresh:
-                self.ml = pyamg.smoothed_aggregation_solver(a, symmetry="symmetric", max_coarse=300)
+                self.matrix = (indptr.copy(), indices.copy(), data.copy())  # kept for the checkpoint
+                self.ml = self._hierarchy(a)
                 self.set_up(a.shape[0])
             it = _scipy_cg(a, b, x, rtol, max_iterations, self.ml.aspreconditioner(cycle="V"))
             return self.record(it, fresh)
+
+        def setup_state(self) -> dict[str, np.ndarray]:
+            return dict(zip(("indptr", "indices", "data"), self.matrix, strict=True))
+
+        def load_setup_state(self, arrays: dict[str, np.ndarray]) -> None:
+            self.matrix = tuple(arrays[k] for k in ("indptr", "indices", "data"))
+            self.ml = self._hierarchy(_matrix(*self.matrix))
 
 
 _NO_AGGREGATES = np.zeros(0, np.int64)
@@ -250,6 +298,15 @@ class TwoLevelCG(ReusedSetup):
         it = K.pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, self.n_agg, *self.factors,
                              self.omega, rtol, max_iterations, *upper)
         return self.record(it, fresh)
+
+    _FACTORS = ("l_ptr", "l_idx", "l_val", "u_ptr", "u_idx", "u_val", "perm_r", "perm_c")
+
+    def setup_state(self) -> dict[str, np.ndarray]:
+        return {"agg": self.agg, "n_agg": np.array(self.n_agg), **dict(zip(self._FACTORS, self.factors, strict=True))}
+
+    def load_setup_state(self, arrays: dict[str, np.ndarray]) -> None:
+        self.agg, self.n_agg = arrays["agg"], int(arrays["n_agg"])
+        self.factors = tuple(arrays[k] for k in self._FACTORS)
 
 
 @register("pcg_two_level_smoothed")

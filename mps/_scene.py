@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from fishway import RunFileError, read_text, toml_string
+
 
 class SceneError(ValueError):
     """A scene file or override is wrong; the message names the key and why."""
@@ -471,6 +473,11 @@ def check_scene(s: Scene) -> None:
             )
     for i, r in enumerate(g.solid):
         r.check(f"geometry.solid[{i}]")
+        if not (r.x[0] < g.tank.length and r.x[1] > 0.0 and r.y[0] < g.tank.height and r.y[1] > 0.0):
+            raise SceneError(
+                f"geometry.solid[{i}]: outside the tank (x {list(r.x)}, y {list(r.y)} do not overlap "
+                f"x [0, {g.tank.length}], y [0, {g.tank.height}])"
+            )
     if 4 * g.d0 > min(g.tank.length, g.tank.height):
         raise SceneError(f"geometry.d0: {g.d0} m is too coarse for a tank {g.tank.length} x {g.tank.height} m")
     _positive(s.fluid.density, "fluid.density")
@@ -649,9 +656,11 @@ def scene_from_tree(tree: dict, source: str = "<scene>") -> Scene:
 def read_scene_tree(path: str | Path) -> dict:
     path = Path(path)
     try:
-        text = path.read_text()
-    except OSError as e:
-        raise SceneError(f"{path}: cannot read scene file ({e.strerror})") from None
+        text = read_text(path, "a scene file")
+    except RunFileError as e:
+        raise SceneError(str(e)) from None
+    if "\x00" in text:
+        raise SceneError(f"{path}: not a scene file (binary data)")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -692,7 +701,7 @@ def dump_toml(tree: dict) -> str:
         if isinstance(v, bool):
             return "true" if v else "false"
         if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+            return toml_string(v)
         if isinstance(v, float):
             return repr(v)
         if isinstance(v, list):

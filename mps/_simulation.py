@@ -19,20 +19,37 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from fishway import FolderLock, RunFileError, StopRequest, claim_folder, folder_tool
+
 from . import _kernels as K
+from ._budget import DT_FLOOR, check_frames, check_size, check_steps, free_fall_speed, reference_dt
 from ._diagnostics import SCENE_DIAGNOSTICS, common
 from ._effects import build_effects
 from ._geometry import build_particles, inside_solid
 from ._memory import keep_freed_memory
 from ._neighbours import NeighbourList
 from ._output import RunDirectory
-from ._pressure import make_solver, solve_pressure
+from ._pressure import SolveResult, make_solver, solve_pressure
 from ._scene import Scene, dump_toml, load_scene, scene_file_tree
 from ._stages import SHELL_RADIUS
 
 
 class SimulationError(RuntimeError):
-    """The run cannot go on (a pressure solve failed, a value became non-finite)."""
+    """The run cannot go on (a pressure solve failed, a value became non-finite, the time step
+    collapsed); the message names the time, the step and the likely scene key."""
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped the run at a step boundary, after a checkpoint there: ``--resume``
+    continues it bit for bit.  ``exit_code`` is the shell's status for the signal (130, 143)."""
+
+    def __init__(self, signal_name: str, exit_code: int, t: float, steps: int):
+        super().__init__(f"at t = {t:.6g} s, step {steps}, checkpointed there")
+        self.signal_name, self.exit_code, self.t, self.steps = signal_name, exit_code, t, steps
+
+
+BLOW_UP_KEYS = "numerics.courant (smaller), numerics.gradient ('corrected_shell') or numerics.collision"
+"""What to change when a flow blows up, as the errors say."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +105,7 @@ class Simulation:
         """``initial``: (positions, velocities, where from) of the fluid particles to start from
         instead of the scene's water at rest (``mps._initial``); walls and dummies stay the scene's."""
         keep_freed_memory()  # each step's MiB of scratch is reused, not page-faulted in again
+        check_size(scene)  # before the lattice is cut: a refusal with the estimate, not a MemoryError
         self.scene = scene
         self.consts = Constants.of(scene)
         self.d0 = self.consts.d0
@@ -101,6 +119,9 @@ class Simulation:
         self.vel = np.zeros_like(self.pos)
         if initial is not None:
             self.vel[: self.n_fluid] = initial[1]
+        initial_speed = math.sqrt(K.max_speed2(self.vel, self.n_fluid))
+        check_steps(scene, initial_speed)
+        self._dt_floor = DT_FLOOR * reference_dt(scene, free_fall_speed(scene, initial_speed))[0]
         self.p = np.zeros(self.n_total)
         self.n = np.zeros(self.n_total)
         self.status = np.zeros(self.n_solve, np.int8)
@@ -149,9 +170,13 @@ class Simulation:
         self._ppe_since_output = [0, 0]  # iterations, solves
         self.rows: list[dict] = []
         self.frames: list = []
-        self.out = RunDirectory(out) if out is not None else None
+        self.last_solve = SolveResult(0, 0.0, True)
+        self.out = None
+        self._lock: FolderLock | None = None
+        if out is not None:
+            check_frames(scene, self.n_total, out)
+            self.out = RunDirectory(claim_folder(out, "mps"))
         if self.out is not None and initial is not None and not (self.out.path / self.out.INITIAL).exists():
-            self.out.path.mkdir(parents=True, exist_ok=True)
             self.out.write_initial(self.pos[: self.n_fluid], self.vel[: self.n_fluid], initial[2])
         self.progress = progress
         self.log = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
@@ -283,8 +308,12 @@ class Simulation:
             x = np.where(unknown, self.p[: self.n_solve], 0.0)  # warm start from the last pressure
         with self._timed("ppe_solve"):
             pr = num.pressure
-            res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations,
-                                 pos=self.pos[: self.n_solve], d0=self.d0)
+            try:
+                res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations,
+                                     pos=self.pos[: self.n_solve], d0=self.d0)
+            except (RuntimeError, ValueError, ArithmeticError) as e:  # e.g. SuperLU: "Factor is exactly singular"
+                raise SimulationError(f"the pressure solve failed at step {self.steps + 1}, t = {self.t:.6g} s "
+                                      f"({pr.solver}: {e}); see {BLOW_UP_KEYS} or numerics.pressure.solver") from None
         st = self.ppe
         st["solves"] += 1
         st["iterations"] += res.iterations
@@ -342,16 +371,38 @@ class Simulation:
                 if not self.neighbours.shift_images(sigma):
                     self._force_rebuild = True
 
+    def _check_finite(self, stage: str) -> None:
+        if not K.all_finite(self.pos, self.vel, self.n_fluid):
+            raise SimulationError(f"non-finite particle position or velocity at step {self.steps + 1}, "
+                                  f"t = {self.t:.6g} s ({stage}): the flow blew up; see {BLOW_UP_KEYS}")
+
     def step(self, dt: float) -> None:
+        t0 = self.t
         self.predict(dt)
+        self._check_finite("after the predictor")  # before the pressure solve takes in NaN
         self.detect_surface()
         self.solve_pressure(dt)
         self.correct(dt)
+        self._check_finite("after the correction")
         self.t += dt
         self.steps += 1
         self._dt_last = dt
-        if not K.all_finite(self.pos, self.vel, self.n_fluid):
-            raise SimulationError(f"non-finite particle position or velocity at step {self.steps}, t = {self.t:.6g} s")
+        if not self.t > t0:
+            raise SimulationError(f"the time no longer advances at step {self.steps}, t = {t0:.6g} s: dt = {dt:.3g} s "
+                                  "is below the resolution of t; raise numerics.dt_max")
+
+    def checked_dt(self) -> float:
+        """The nominal dt, or a SimulationError where it has collapsed below the floor (``DT_FLOOR``
+        of the scene's starting step): the flow has blown up."""
+        dt = self.nominal_dt()
+        if dt < self._dt_floor:
+            vmax = math.sqrt(K.max_speed2(self.vel, self.n_fluid))
+            limit = next((e for e in self._dt_limited if e.dt_limit() <= dt), None)
+            why = (f"{limit.name}'s stability limit" if limit is not None else f"the fastest particle, {vmax:.3g} m/s")
+            raise SimulationError(
+                f"the time step collapsed to {dt:.3g} s ({why}; floor {self._dt_floor:.3g} s) at step {self.steps}, "
+                f"t = {self.t:.6g} s: the flow blew up; see {BLOW_UP_KEYS}")
+        return dt
 
     # ---------------------------------------------------------------------------------------
     # Outputs.
@@ -454,14 +505,20 @@ class Simulation:
     # ---------------------------------------------------------------------------------------
     # Checkpoints.
 
+    _STATE = ("pos", "vel", "p", "n", "status", "passes")
+    """The particle arrays a checkpoint keeps (the neighbour list, the pressure solver's set-up and
+    the effects' states go with them)."""
+
     def checkpoint(self) -> None:
+        """Write everything the next step depends on, so a resumed run repeats this one bit for bit."""
         if self.out is None:
             return
-        arrays = {"pos": self.pos, "vel": self.vel, "p": self.p, "n": self.n, "status": self.status,
-                  "passes": self.passes}
+        arrays = {k: getattr(self, k) for k in self._STATE}
         arrays.update({f"neighbours.{k}": v for k, v in self.neighbours.state().items()})
+        arrays.update({f"solver.{k}": v for k, v in self.pressure_solver.state().items()})
         for eff in self._stateful:
             arrays.update({f"effect.{eff.name}.{k}": v for k, v in eff.state().items()})
+        ls = self.last_solve
         meta = {
             "t": self.t,
             "steps": self.steps,
@@ -470,6 +527,9 @@ class Simulation:
             "frames": self.frames,
             "timers": self.timers,
             "ppe": self.ppe,
+            "ppe_since_output": self._ppe_since_output,
+            "last_solve": [ls.iterations, ls.residual, ls.converged],
+            "collisions": self.collisions,
             "wall_time": self.wall_time,
             "first_step_wall": self.first_step_wall,
             "dt_last": self._dt_last,
@@ -480,39 +540,108 @@ class Simulation:
         self.out.write_checkpoint(arrays, meta)
         self._last_checkpoint_wall = time.perf_counter()
 
+    @property
+    def completed(self) -> bool:
+        return self.output_index >= len(self.output_times())
+
+    @classmethod
+    def start(cls, scene: Scene, out: str | Path, force: bool = False, progress: bool = False, log=None,
+              initial: tuple[np.ndarray, np.ndarray, str] | None = None) -> "Simulation":
+        """A new run of ``scene`` in ``out`` (the command line's ``run``), under the folder's lock.
+
+        ``out`` must be new, empty or an MPS run folder that holds no run to lose: one stopped before
+        its first checkpoint starts again from t = 0.  A folder with a checkpoint or a finished run
+        is refused (continue it with ``resume``) unless ``force``, which starts it again; so is one
+        holding files no tool of the suite wrote, unless ``force``.  Another tool's folder always."""
+        log = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
+        check_size(scene)  # the guards that need no particles, before the folder is touched
+        check_steps(scene, 0.0 if initial is None else float(np.sqrt((np.asarray(initial[1]) ** 2).sum(1).max())))
+        rd = RunDirectory(claim_folder(out, "mps", force=force))
+        lock = FolderLock(rd.path, "an MPS run").acquire()
+        if rd.holds_run():
+            summary = rd.path / rd.SUMMARY
+            finished = summary.exists() and '"status": "completed"' in summary.read_text(errors="replace")
+            if (rd.has_checkpoint() or finished) and not force:
+                lock.release()
+                raise RunFileError(f"{rd.path}: already holds a run; continue it with --resume {rd.path}, "
+                                   "start it again with --force, or choose another --out")
+            log(f"{rd.path}: " + ("starting its run again (--force)" if rd.has_checkpoint() or finished else
+                                  "holds a run stopped before its first checkpoint: starting it again from t = 0"))
+            rd.clear_outputs()
+            (rd.path / rd.SCENE).unlink(missing_ok=True)
+            (rd.path / rd.INITIAL).unlink(missing_ok=True)
+        sim = cls(scene, out=rd.path, progress=progress, log=log, initial=initial)
+        sim._lock = lock
+        return sim
+
     @classmethod
     def resume(cls, out: str | Path, progress: bool = False, log=None) -> "Simulation":
+        """The run in ``out`` as its last checkpoint left it (from t = 0 if it stopped before its
+        first one); every file it reads is checked, and a bad one is named in one line."""
         rd = RunDirectory(out)
-        scene_path = rd.path / rd.SCENE
-        if not scene_path.exists():
-            raise FileNotFoundError(f"{scene_path}: not a run directory (no scene.toml)")
-        scene = load_scene(scene_path)
-        sim = cls(scene, out=out, progress=progress, log=log, initial=rd.read_initial())
-        arrays, meta = rd.read_checkpoint()
-        if meta["n_total"] != sim.n_total:
-            raise SimulationError(f"{rd.path / rd.CHECKPOINT}: particle count does not match scene.toml")
-        for k in ("pos", "vel", "p", "n", "status", "passes"):
-            getattr(sim, k)[...] = arrays[k]
-        for eff in sim._stateful:
-            prefix = f"effect.{eff.name}."
-            eff.load_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
-        sim.t, sim.steps, sim.output_index = meta["t"], meta["steps"], meta["output_index"]
-        sim.rows, sim.frames = meta["rows"], [tuple(f) for f in meta["frames"]]
-        sim.timers, sim.ppe = meta["timers"], meta["ppe"]
-        sim.wall_time, sim.first_step_wall = meta["wall_time"], meta["first_step_wall"]
-        sim._dt_last = meta["dt_last"]
-        # The neighbour list comes back as it was, so the resumed run sums over the same pairs in
-        # the same order as the uninterrupted one: bit for bit.
-        if "neighbours.start" in arrays:
-            sim.neighbours.restore({k[len("neighbours."):]: v for k, v in arrays.items()
-                                    if k.startswith("neighbours.")})
-        else:  # a checkpoint from before the list was saved: rebuild it where it was built
-            ref = sim.pos.copy()
-            ref[: sim.n_fluid] = arrays["neighbour_ref_pos"]
-            sim.neighbours.build(ref)
-        sim.neighbours.builds = meta["builds"]
-        sim._force_rebuild = meta["force_rebuild"]  # a periodic wrap the list could not follow
+        if not rd.path.is_dir():
+            raise RunFileError(f"{rd.path}: no such run folder")
+        if folder_tool(rd.path) != "mps" or not (rd.path / rd.SCENE).is_file():
+            raise RunFileError(f"{rd.path}: not an MPS run folder (no scene.toml written by python -m mps run)")
+        lock = FolderLock(rd.path, "an MPS run").acquire()
+        try:
+            scene = load_scene(rd.path / rd.SCENE)
+            initial = rd.read_initial()
+            if not rd.has_checkpoint():
+                (log or (lambda m: print(m, file=sys.stderr)))(
+                    f"{rd.path}: no checkpoint (the run stopped before its first one): starting it again from t = 0")
+                rd.clear_outputs()
+                sim = cls(scene, out=out, progress=progress, log=log, initial=initial)
+                sim._lock = lock
+                return sim
+            arrays, meta = rd.read_checkpoint()
+            sim = cls(scene, out=out, progress=progress, log=log, initial=initial)
+            sim._lock = lock
+            sim._restore(rd.path / rd.CHECKPOINT, arrays, meta)
+        except BaseException:
+            lock.release()
+            raise
         return sim
+
+    def _restore(self, path: Path, arrays: dict, meta: dict) -> None:
+        bad = f"{path}: does not belong to this run's scene.toml"
+        if meta["n_total"] != self.n_total:
+            raise RunFileError(f"{bad} ({meta['n_total']} particles against {self.n_total})")
+        for k in self._STATE:
+            if arrays[k].shape != getattr(self, k).shape:
+                raise RunFileError(f"{bad} ({k} has shape {arrays[k].shape}, the scene's {getattr(self, k).shape})")
+            getattr(self, k)[...] = arrays[k]
+        try:
+            for eff in self._stateful:
+                prefix = f"effect.{eff.name}."
+                eff.load_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
+            self.pressure_solver.load_state({k[len("solver."):]: v for k, v in arrays.items()
+                                             if k.startswith("solver.")})
+            self.t, self.steps, self.output_index = float(meta["t"]), int(meta["steps"]), int(meta["output_index"])
+            self.rows, self.frames = meta["rows"], [tuple(f) for f in meta["frames"]]
+            self.timers, self.ppe = meta["timers"], meta["ppe"]
+            self.wall_time, self.first_step_wall = meta["wall_time"], meta["first_step_wall"]
+            self._dt_last = meta["dt_last"]
+            self._ppe_since_output = list(meta.get("ppe_since_output", [0, 0]))
+            self.last_solve = SolveResult(*meta.get("last_solve", [0, 0.0, True]))
+            self.collisions = int(meta.get("collisions", 0))
+            # The neighbour list comes back as it was, so the resumed run sums over the same pairs in
+            # the same order as the uninterrupted one: bit for bit.
+            self.neighbours.restore({k[len("neighbours."):]: v for k, v in arrays.items()
+                                     if k.startswith("neighbours.")})
+            self.neighbours.builds = meta["builds"]
+            self._force_rebuild = meta["force_rebuild"]  # a periodic wrap the list could not follow
+        except (KeyError, TypeError, ValueError) as e:
+            raise RunFileError(f"{path}: incomplete or edited ({type(e).__name__}: {e}); resume from an earlier "
+                               "copy or run the scene again") from None
+        if not 0 <= self.output_index <= len(self.output_times()) or self.t < 0:
+            raise RunFileError(f"{bad} (t = {self.t:g} s, output {self.output_index})")
+
+    def close(self) -> None:
+        """Let go of the run folder's lock (``start`` and ``resume`` take it; ``run`` lets go at its end)."""
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
 
     # ---------------------------------------------------------------------------------------
     # The loop.
@@ -520,16 +649,30 @@ class Simulation:
     def run(self, until: float | None = None) -> dict:
         """Advance to the scene's end time (or to the output time ``until``, then checkpoint and
         return).  Output rows land exactly on the output times: the steps of each output interval
-        are made equal, none longer than the nominal dt."""
+        are made equal, none longer than the nominal dt.
+
+        The first checkpoint is taken at t = 0, then at the first output time past
+        ``run.checkpoint_wall_seconds`` of wall time since the last.  SIGINT or SIGTERM finishes the
+        step in hand, checkpoints at that step boundary and raises :class:`RunInterrupted`; a second
+        signal stops at once (KeyboardInterrupt) and leaves the last checkpoint as it was."""
+        if self.out is not None and self._lock is None:
+            self._lock = FolderLock(self.out.path, "an MPS run").acquire()
+        try:
+            return self._run(until)
+        finally:
+            self.close()
+
+    def _run(self, until: float | None) -> dict:
         times = self.output_times()
         end = self.scene.run.end_time if until is None else min(until, self.scene.run.end_time)
-        if self.out is not None and self.output_index == 0 and not self.rows:
-            self.out.write_scene(dump_toml(scene_file_tree(self.scene)))
-            for line in self.plan():
-                self.log("plan | " + line)
         if self.output_index == 0 and not self.rows:
+            if self.out is not None:
+                self.out.write_scene(dump_toml(scene_file_tree(self.scene)))
+                for line in self.plan():
+                    self.log("plan | " + line)
             self.record()
             self.output_index = 1
+            self.checkpoint()  # from here on the folder can always be resumed
         bar = None
         if self.progress:
             from tqdm import tqdm
@@ -542,41 +685,49 @@ class Simulation:
         wall_base = self.wall_time
         last_post = wall0
         steps0 = self.steps
+        stop = StopRequest()
         try:
-            while self.output_index < len(times) and times[self.output_index] <= end + 1e-12:
-                t_next = float(times[self.output_index])
-                rem = t_next - self.t
-                if rem > 1e-12 * max(t_next, 1.0):
-                    k = math.ceil(rem / self.nominal_dt() - 1e-9)
-                    dt = rem / max(k, 1)
-                    self.step(dt)
-                    if k <= 1:
-                        self.t = t_next
-                    self.wall_time = wall_base + time.perf_counter() - wall0
-                    if self.first_step_wall is None:
-                        self.first_step_wall = self.wall_time
-                    if bar is not None:
-                        bar.update(dt)
-                        now = time.perf_counter()
-                        if now - last_post > 0.5:
-                            bar.set_postfix_str(f"{(self.steps - steps0) / (now - wall0):.0f} steps/s", refresh=False)
-                            last_post = now
-                    if k > 1:
-                        continue
-                self.t = t_next
-                self.record()
-                self.output_index += 1
-                # A solver's reused set-up starts afresh at every output time, where checkpoints are
-                # taken: a resumed run repeats the uninterrupted one bit for bit.
-                self.pressure_solver.reset()
-                if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
-                    self.checkpoint()
-            status = "completed" if self.output_index >= len(times) else "running"
+            with stop:
+                while self.output_index < len(times) and times[self.output_index] <= end + 1e-12:
+                    if stop.signal is not None:  # between steps: the state is a step boundary's
+                        break
+                    t_next = float(times[self.output_index])
+                    rem = t_next - self.t
+                    if rem > 1e-12 * max(t_next, 1.0):
+                        k = math.ceil(rem / self.checked_dt() - 1e-9)
+                        dt = rem / max(k, 1)
+                        self.step(dt)
+                        if k <= 1:
+                            self.t = t_next
+                        self.wall_time = wall_base + time.perf_counter() - wall0
+                        if self.first_step_wall is None:
+                            self.first_step_wall = self.wall_time
+                        if bar is not None:
+                            bar.update(dt)
+                            now = time.perf_counter()
+                            if now - last_post > 0.5:
+                                bar.set_postfix_str(f"{(self.steps - steps0) / (now - wall0):.0f} steps/s",
+                                                    refresh=False)
+                                last_post = now
+                        if k > 1:
+                            continue
+                    self.t = t_next
+                    self.record()
+                    self.output_index += 1
+                    # A solver's reused set-up starts afresh at every output time, where checkpoints are
+                    # taken (kept so that runs recorded before set-ups were checkpointed repeat bit for bit).
+                    self.pressure_solver.reset()
+                    if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
+                        self.checkpoint()
+            if stop.signal is not None and not self.completed:
+                status = "interrupted"
+            else:
+                status = "completed" if self.completed else "running"
         except SimulationError as e:
             status = f"failed: {e}"
             raise
         except KeyboardInterrupt:
-            status = "interrupted"
+            status = "stopped"  # mid-step: the last checkpoint stays the resume point
             raise
         finally:
             if bar is not None:
@@ -587,6 +738,8 @@ class Simulation:
                 if status in ("running", "interrupted", "completed"):
                     self.checkpoint()
                 self.out.write_summary(summary)
+        if status == "interrupted":
+            raise RunInterrupted(stop.name, stop.exit_code, self.t, self.steps)
         return summary
 
 

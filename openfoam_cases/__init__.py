@@ -2,20 +2,24 @@
 generated from the same scene files as the MPS runs (OpenFOAM v1912, nothing compiled); also the
 closed dam-break tank of a tank scene and the N-pool cascade that cross-checks the periodic pool."""
 
-from ._build import build_case, load_fishway_scene, read_case_info
+from ._build import build_case, load_fishway_scene
 from ._cascade import CascadeMesh, build_cascade_case
+from ._case import read_case_info
 from ._foam import FoamError, have_openfoam
 from ._mesh import CaseError, PoolMesh, split_gravity
+from ._run import FoamInterrupted, run_case
 
 __all__ = [
     "CascadeMesh",
     "CaseError",
     "FoamError",
+    "FoamInterrupted",
     "PoolMesh",
     "build_cascade_case",
     "build_case",
     "have_openfoam",
     "load_fishway_scene",
     "read_case_info",
+    "run_case",
     "split_gravity",
 ]

@@ -7,22 +7,29 @@ is copied from the plain case files in ``openfoam_cases/template``.
 
 from __future__ import annotations
 
-import json
+import math
 import shutil
 from pathlib import Path
 
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
+from fishway import write_json
 from mps._scene import Scene, SceneError, dump_toml, load_scene, scene_file_tree
 
-from ._case import CASE_FORMAT, check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._case import (
+    CASE_FORMAT,
+    CASE_INFO,
+    check_case_size,
+    check_end_time,
+    mesh_and_centres,
+    write_case_atomically,
+    write_fluid,
+)
 from ._mesh import CaseError, PoolMesh, initial_alpha, split_gravity
 
 CLOSURES = Path(__file__).parent / "closures"
 """Extra fields of the turbulence closures, copied only when the scene declares one."""
-CASE_INFO = "case.json"
-"""What the generator decided (dx, cells, gravity split, sections); read back by run and summary."""
 
 
 def load_fishway_scene(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> Scene:
@@ -55,6 +62,9 @@ def build_case(scene_path: str | Path, dx: float, out: str | Path, overrides=(),
     fw = scene.fishway
     mesh = PoolMesh.of(fw, dx)
     check_end_time(end_time)
+    t_end = float(end_time if end_time is not None else scene.run.end_time)
+    dev = min(fw.developed_from, t_end)
+    check_case_size(mesh.n_cells, math.ceil(dev) + math.ceil((t_end - dev) / scene.run.output_interval) + 1, out)
     return write_case_atomically(out, lambda case: _write_case(case, scene, mesh, end_time))
 
 
@@ -125,7 +135,7 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     }
     if info["cells"] != mesh.n_cells:
         raise CaseError(f"{case}: blockMesh made {info['cells']} cells, the block structure has {mesh.n_cells}")
-    (case / CASE_INFO).write_text(json.dumps(info, indent=2))
+    write_json(case / CASE_INFO, info)
 
 
 def slope_forces(case: Path, g_par: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -234,10 +244,3 @@ def cell_centres(case: Path) -> np.ndarray:
         path = case / "0" / "C"
     c = np.asarray(FoamFieldFile(path).internal_field, float)
     return c[:, :2]
-
-
-def read_case_info(case: Path) -> dict:
-    path = Path(case) / CASE_INFO
-    if not path.exists():
-        raise CaseError(f"{case}: not an interFoam case written by `python -m openfoam_cases build` (no {CASE_INFO})")
-    return json.loads(path.read_text())

@@ -33,7 +33,6 @@ periodic pool's crest patch is.
 
 from __future__ import annotations
 
-import json
 import math
 import warnings
 from dataclasses import dataclass
@@ -42,11 +41,19 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
-from mps._output import write_json
+from fishway import read_json, write_json
 from mps._scene import Scene, dump_toml, scene_file_tree
 
 from ._build import write_turbulence
-from ._case import CASE_FORMAT, check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._case import (
+    CASE_FORMAT,
+    check_case_size,
+    check_end_time,
+    mesh_and_centres,
+    read_case_info,
+    write_case_atomically,
+    write_fluid,
+)
 from ._mesh import CaseError, PoolMesh, _cells, initial_alpha
 
 OUTFALL = 0.2
@@ -176,7 +183,7 @@ def build_cascade_case(scene: Scene, dx: float, out: str | Path, pools: int, inf
         path = Path(periodic_case) / "summary.json"
         if not path.exists():
             raise CaseError(f"--match: {path} not found (run the periodic case first)")
-        periodic = json.loads(path.read_text())
+        periodic = read_json(path, "the periodic case's summary", keys=("q_crest",))
         if inflow is None:
             inflow = float(periodic["q_crest"])
         periodic_case = str(Path(periodic_case).resolve())
@@ -187,6 +194,7 @@ def build_cascade_case(scene: Scene, dx: float, out: str | Path, pools: int, inf
     g = scene.effects.gravity.acceleration if scene.effects.gravity else (0.0, 0.0)
     mesh = CascadeMesh.of(fw, dx, pools, float(inflow), math.hypot(*g))
     check_end_time(end_time)
+    check_case_size(mesh.n_cells, math.ceil(end_time if end_time is not None else scene.run.end_time) + 1, out)
     # Full gravity, no split: the steps make the slope.
     return write_case_atomically(out, lambda case: _write(case, scene, mesh, inflow, end_time, periodic_case),
                                  split_gravity=False)
@@ -256,7 +264,7 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     }
     if info["cells"] != mesh.n_cells:
         raise CaseError(f"{case}: blockMesh made {info['cells']} cells, the block structure has {mesh.n_cells}")
-    (case / "case.json").write_text(json.dumps(info, indent=2))
+    write_json(case / "case.json", info)
 
 
 def summarise_cascade(case: str | Path, log=print) -> dict:
@@ -267,7 +275,7 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
     from ._results import cumulative, read_dat, surface_points, surface_profile
 
     case = Path(case)
-    info = json.loads((case / "case.json").read_text())
+    info = read_case_info(case)
     scene = load_scene(case / "scene.toml")
     fw = scene.fishway
     d0, dz, L, D = scene.geometry.d0, info["dz"], fw.pool_length, fw.drop
@@ -305,7 +313,8 @@ def summarise_cascade(case: str | Path, log=print) -> dict:
         "surface_x": xb.tolist(), "surface_mean": eta_mean.tolist(), "surface_std": eta_std.tolist(),
     }
     if info.get("periodic_case"):
-        summary["check"] = cascade_check(summary, json.loads(Path(info["periodic_case"], "summary.json").read_text()),
+        summary["check"] = cascade_check(summary, read_json(Path(info["periodic_case"], "summary.json"),
+                                                                   "the periodic case's summary"),
                                          fw)
     write_json(case / "summary.json", summary)
     c = summary.get("check")

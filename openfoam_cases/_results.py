@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile
 
+from fishway import plot_text, write_csv, write_json
 from mps._fishway import (
     Snapshot,
     TimeMeanField,
@@ -31,10 +32,10 @@ from mps._fishway import (
     surface_summary,
     weir_coefficient,
 )
-from mps._output import write_csv, write_json
 from mps._scene import load_scene
 
-from ._build import cell_centres, read_case_info
+from ._build import cell_centres
+from ._case import read_case_info
 from ._foam import FoamError, time_dirs
 
 SUMMARY = "summary.json"
@@ -53,9 +54,7 @@ def read_dat(case: Path, name: str) -> np.ndarray:
         files = sorted(p.glob("*.dat"))
         if not files:
             continue
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # an empty file (a restart that wrote nothing)
-            a = np.atleast_2d(np.loadtxt(files[0], comments="#"))
+        a = _table(files[0])
         if a.size == 0:
             continue
         t_next = starts[k + 1][0] if k + 1 < len(starts) else math.inf
@@ -63,6 +62,24 @@ def read_dat(case: Path, name: str) -> np.ndarray:
     table = np.concatenate(parts) if parts else np.zeros((0, 2))
     _, first = np.unique(np.round(table[:, 0], 9), return_index=True)
     return table[np.sort(first)]
+
+
+def _table(path: Path) -> np.ndarray:
+    """A function object's .dat table; a last line cut short by a stopped solver is left out."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # an empty file (a restart that wrote nothing)
+            return np.atleast_2d(np.loadtxt(path, comments="#"))
+    except ValueError:
+        rows = []
+        for line in path.read_text(errors="replace").splitlines():
+            if line.strip() and not line.lstrip().startswith("#"):
+                try:
+                    rows.append([float(v) for v in line.split()])
+                except ValueError:
+                    continue
+        width = len(rows[0]) if rows else 0
+        return np.array([r for r in rows if len(r) == width], float).reshape(-1, max(width, 1))
 
 
 def cumulative(table: np.ndarray, column: int, t0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -239,5 +256,5 @@ def _pictures(case: Path, scene, summary: dict, rows: list[dict], field, panels)
     times, the surface profile, q(t) and the time-mean field (pictures/*.png)."""
     from mps._pictures import fishway_pictures
 
-    title = f"{scene.name}, interFoam dx = {summary['dx']:g} m"
+    title = f"{plot_text(scene.name)}, interFoam dx = {summary['dx']:g} m"
     fishway_pictures(case / "pictures", scene.fishway, title, summary, rows, field, panels)

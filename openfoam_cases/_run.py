@@ -8,10 +8,12 @@ time-mean field and the pictures are made from.
 
 from __future__ import annotations
 
-import json
+import ctypes
 import math
+import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -19,9 +21,9 @@ from pathlib import Path
 
 from foamlib import FoamFile
 
-from mps._output import atomic_write
+from fishway import FolderLock, StopRequest, check_memory, write_json
 
-from ._build import CASE_INFO, read_case_info
+from ._case import BASE_BYTES_PER_RANK, BYTES_PER_CELL, CASE_INFO, read_case_info
 from ._foam import FoamError, foam_env, foam_run, log_tail, mpirun_prefix, require_openfoam, time_dirs
 from ._mesh import CaseError
 
@@ -35,6 +37,22 @@ COLLAPSED_DT = 1e-7
 then keeps shrinking dt instead of stopping); it is killed and reported."""
 COLLAPSED_STEPS = 50
 _COURANT = re.compile(r"^Courant Number mean: \S+ max: (\S+)")
+
+STOP_SIGNAL = signal.SIGTERM
+"""interFoam is told to write its current time and stop on this signal (OpenFOAM's
+``stopAtWriteNowSignal``, set in each case's controlDict): the runner's Ctrl-C or SIGTERM, or the
+runner's own death, then leaves a complete time folder to resume from."""
+STOP_WAIT_S = 120.0
+"""How long a stopped interFoam may take to write its time folder before it is killed."""
+
+
+class FoamInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped the run; interFoam wrote its current time and ended, so running
+    the same command again resumes there.  ``exit_code``: the shell's status for the signal."""
+
+    def __init__(self, case: Path, signal_name: str, exit_code: int):
+        super().__init__("interFoam wrote its current time and stopped")
+        self.case, self.signal_name, self.exit_code = case, signal_name, exit_code
 
 
 def latest_time(case: Path) -> float:
@@ -50,6 +68,48 @@ def stages(info: dict) -> list[tuple[float, float]]:
     if 0 < t_dev < t_end:
         return [(t_dev, min(CHECKPOINT_INTERVAL, t_dev)), (t_end, dt_out)]
     return [(t_end, dt_out)]
+
+
+def legs(plan: list[tuple[float, float]], t0: float) -> list[tuple[float, float]]:
+    """The interFoam runs left from ``t0`` through the stages ``plan`` ((end time, write interval)
+    each, one starting where the last ends): the stages not yet reached, and first, for a run
+    stopped between a stage's write times (a stopped solver writes where it stops), a run to the
+    next of them writing there alone, since interFoam counts its write times from its start."""
+    out, origin = [], 0.0
+    for t_end, interval in plan:
+        if t0 < t_end - 1e-9:
+            k = (t0 - origin) / interval
+            if abs(k - round(k)) > 1e-6:
+                t_next = min(origin + math.ceil(k) * interval, t_end)
+                out.append((t_next, t_next - t0))
+                t0 = t_next
+            if t0 < t_end - 1e-9:
+                out.append((t_end, interval))
+            t0 = t_end
+        origin = t_end
+    return out
+
+
+def on_grid(plan: list[tuple[float, float]], t: float) -> bool:
+    """Whether ``t`` is one of the write times of the stages ``plan`` (not a stopped solver's)."""
+    origin = 0.0
+    for t_end, interval in plan:
+        if t <= t_end + 1e-9:
+            k = (t - origin) / interval
+            return abs(k - round(k)) <= 1e-6
+        origin = t_end
+    return False
+
+
+def drop_stopped_times(case: Path, plan: list[tuple[float, float]], log=print) -> None:
+    """Remove the time folders a stopped solver wrote off the write times once a later one exists:
+    they were restart points only, and in the developed period they would be frames at odd times."""
+    for root in sorted(case.glob("processor*")) or [case]:
+        times = time_dirs(root)
+        for t, folder in times[:-1]:
+            if t > 0.0 and not on_grid(plan, t):
+                log(f"{folder}: written where a stopped run stopped, now passed; removed")
+                shutil.rmtree(folder)
 
 
 def _write_decompose_dict(case: Path, n: int) -> None:
@@ -78,7 +138,7 @@ def _restore_uref(case: Path) -> None:
 def _update_info(case: Path, **changes) -> dict:
     info = read_case_info(case)
     info.update(changes)
-    atomic_write(case / CASE_INFO, json.dumps(info, indent=2))
+    write_json(case / CASE_INFO, info)
     return info
 
 
@@ -95,59 +155,177 @@ def _progress_bar(case: Path, t0: float, t_end: float, progress: bool):
                 file=sys.stderr)
 
 
-def _interfoam(case: Path, n: int, t0: float, t_end: float, bar) -> None:
+_PR_SET_PDEATHSIG = 1
+
+
+def _stop_with_parent(parent: int):
+    """For the child between fork and exec: the kernel sends it STOP_SIGNAL when the runner dies,
+    however it dies (kill -9 included), so no solver outlives its runner."""
+    libc = ctypes.CDLL(None, use_errno=True)
+
+    def preexec() -> None:
+        libc.prctl(_PR_SET_PDEATHSIG, int(STOP_SIGNAL), 0, 0, 0)
+        if os.getppid() != parent:  # the runner died before prctl took effect
+            os._exit(1)
+
+    return preexec
+
+
+def _stop(proc: subprocess.Popen, sig: int) -> None:
+    """Send ``sig`` to the solver's process group (mpirun and its ranks, or interFoam)."""
+    try:
+        os.killpg(proc.pid, sig)
+    except ProcessLookupError:
+        pass
+
+
+def _interfoam(case: Path, n: int, t0: float, t_end: float, bar, lock: FolderLock) -> None:
     """interFoam on n ranks from t0 to t_end (s), its output into log.interFoam, ``bar`` (or None)
-    advanced with the simulated time; the caller closes the bar."""
+    advanced with the simulated time; the caller closes the bar.
+
+    The solver writes its log itself, runs in a process group of its own, holds the case's lock
+    with the runner, and is stopped (write now, then end) when the runner is interrupted or dies,
+    so it never outlives the runner nor dies of the runner's closed pipe.  SIGINT or SIGTERM to
+    the runner raises :class:`FoamInterrupted` once interFoam has written its time folder; a
+    second signal kills it at once."""
     cmd = ["interFoam"] if n == 1 else mpirun_prefix(n) + ["interFoam", "-parallel"]
     log = case / "log.interFoam"
     with open(log, "a") as f:
         f.write(f"\n// fishway-mps: {' '.join(cmd)} from t = {t0:g} s to {t_end:g} s\n")
-        f.flush()
-        proc = subprocess.Popen(cmd, cwd=case, env=foam_env(case), stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, bufsize=1)
-        assert proc.stdout is not None
-        co = ""
-        tiny = 0
-        for line in proc.stdout:
-            f.write(line)
-            m = _DELTA_T.match(line)
-            if m:
-                tiny = tiny + 1 if float(m.group(1)) < COLLAPSED_DT else 0
-                if tiny >= COLLAPSED_STEPS:
-                    proc.kill()
-                    proc.wait()
-                    raise FoamError(
-                        f"interFoam diverged in {case}: the time step fell below {COLLAPSED_DT:g} s for "
-                        f"{COLLAPSED_STEPS} steps (last {m.group(1)} s); {log}:\n{log_tail(log)}"
-                    )
-            if bar is None:
-                continue
-            m = _COURANT.match(line)
-            if m:
-                co = m.group(1)
-            m = _TIME_LINE.match(line)
-            if m:
-                t = round(min(float(m.group(1)), t_end), 6)
-                bar.set_postfix_str(f"Co {co}", refresh=False)
-                bar.update(t - bar.n)  # redrawn at tqdm's own rate, not every step
-        rc = proc.wait()
+    start = log.stat().st_size
+    with open(log, "a") as out:
+        proc = subprocess.Popen(cmd, cwd=case, env=foam_env(case), stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True, preexec_fn=_stop_with_parent(os.getpid()),
+                                pass_fds=(lock.fd,))
+    lock.note(f"interFoam, process group {proc.pid}, runner pid {os.getpid()}, since {time.ctime()}")
+    stop = StopRequest(on_first=lambda signum: _stop(proc, int(STOP_SIGNAL)))
+    try:
+        with stop:
+            _follow(proc, log, start, case, t_end, bar)
+            rc = proc.wait()
+    except BaseException:
+        _stop(proc, signal.SIGKILL)  # a second signal, or an error of the runner's own
+        proc.wait()
+        raise
+    if stop.signal is not None:
+        raise FoamInterrupted(case, stop.name, stop.exit_code)
     if rc != 0:
         raise FoamError(f"interFoam failed in {case} (exit {rc}); {log}:\n{log_tail(log)}")
 
 
-def run_serial_to_end(case: Path, info: dict, progress: bool) -> dict:
+def _follow(proc: subprocess.Popen, log: Path, start: int, case: Path, t_end: float, bar) -> None:
+    """Read interFoam's log as it grows: advance the bar, and kill a run whose dt collapsed."""
+    co = ""
+    tiny = 0
+    with open(log, errors="replace") as f:
+        f.seek(start)
+        pending = ""
+        while True:
+            chunk = f.read()
+            if not chunk:
+                if proc.poll() is not None:
+                    break
+                time.sleep(0.05)
+                continue
+            lines = (pending + chunk).split("\n")
+            pending = lines.pop()
+            for line in lines:
+                m = _DELTA_T.match(line)
+                if m:
+                    tiny = tiny + 1 if float(m.group(1)) < COLLAPSED_DT else 0
+                    if tiny >= COLLAPSED_STEPS:
+                        _stop(proc, signal.SIGKILL)
+                        proc.wait()
+                        raise FoamError(
+                            f"interFoam diverged in {case}: the time step fell below {COLLAPSED_DT:g} s for "
+                            f"{COLLAPSED_STEPS} steps (last {m.group(1)} s); {log}:\n{log_tail(log)}"
+                        )
+                if bar is None:
+                    continue
+                m = _COURANT.match(line)
+                if m:
+                    co = m.group(1)
+                m = _TIME_LINE.match(line)
+                if m:
+                    t = round(min(float(m.group(1)), t_end), 6)
+                    bar.set_postfix_str(f"Co {co}", refresh=False)
+                    bar.update(t - bar.n)  # redrawn at tqdm's own rate, not every step
+
+
+_FOOTER = b"// ************************************************************************* //"
+
+
+def _complete(folder: Path) -> bool:
+    """Whether a time folder holds every field file whole: each ends with OpenFOAM's footer line,
+    which it writes last (a solver killed while writing leaves a file without it)."""
+    files = [p for p in folder.rglob("*") if p.is_file()]
+    if not files:
+        return False
+    for p in files:
+        try:
+            with open(p, "rb") as fh:
+                fh.seek(max(0, p.stat().st_size - 200))
+                if _FOOTER not in fh.read():
+                    return False
+        except OSError:
+            return False
+    return True
+
+
+def drop_incomplete_times(case: Path, log=print) -> None:
+    """Remove the latest time folders (of the case and of each processor folder) that a killed
+    solver left half-written, so that the run resumes from the last whole one."""
+    roots = sorted(case.glob("processor*")) or [case]
+    for root in roots:
+        for t, folder in reversed(time_dirs(root)):
+            if t == 0.0 or _complete(folder):
+                break
+            log(f"{folder}: half-written by a stopped solver; removed (the run resumes from the time before)")
+            shutil.rmtree(folder)
+
+
+def _set_stop_signal(case: Path) -> None:
+    FoamFile(case / "system" / "controlDict")["OptimisationSwitches"] = {"stopAtWriteNowSignal": int(STOP_SIGNAL)}
+
+
+def _prepare(case: Path, info: dict, np: int, log) -> FolderLock:
+    """Before any run: the lock (refused beside a live run), the memory check, the stop signal and
+    the removal of half-written times."""
+    lock = FolderLock(case, "interFoam").acquire()
+    try:
+        cells = int(info.get("cells", 0))
+        check_memory(BASE_BYTES_PER_RANK * np + BYTES_PER_CELL * cells, f"{cells} cells on {np} rank(s)",
+                     "--dx (coarser) or --np (fewer ranks)")
+        _set_stop_signal(case)
+        drop_incomplete_times(case, log)
+    except BaseException:
+        lock.release()
+        raise
+    return lock
+
+
+def run_serial_to_end(case: Path, info: dict, progress: bool, lock: FolderLock, log=print) -> dict:
     """interFoam on one rank from the latest time to the end time (the case's wall time kept in
     case.json); raises if it stops short.  Returns the updated case info."""
+    cd = FoamFile(case / "system" / "controlDict")
+    if "write_interval" not in info:  # the generator's, kept: a resumed leg changes the controlDict's
+        info = _update_info(case, write_interval=float(cd["writeInterval"]))
+    plan = [(info["end_time"], info["write_interval"])]
     t0 = latest_time(case)
     if t0 < info["end_time"] - 1e-9:
-        start = time.perf_counter()
         bar = _progress_bar(case, t0, info["end_time"], progress)
         try:
-            _interfoam(case, 1, t0, info["end_time"], bar)
+            for t_end, interval in legs(plan, t0):
+                cd["endTime"], cd["writeInterval"] = t_end, interval
+                start = time.perf_counter()
+                try:
+                    _interfoam(case, 1, latest_time(case), t_end, bar, lock)
+                finally:
+                    info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
+                drop_stopped_times(case, plan, log)
         finally:
             if bar is not None:
                 bar.close()
-            info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
     if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
         raise FoamError(f"{case}: the run stopped at t = {latest_time(case):g} s before {info['end_time']:g} s")
     return info
@@ -155,24 +333,32 @@ def run_serial_to_end(case: Path, info: dict, progress: bool) -> dict:
 
 def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) -> dict:
     """Run (or resume) the case to its end time, reconstruct a parallel run and write
-    ``summary.json`` and ``series.csv``; returns the summary."""
+    ``summary.json`` and ``series.csv``; returns the summary.  The case is locked throughout: a
+    second runner is refused while this one (or the solver it started) is alive."""
     from ._results import summarise
 
     case = Path(case)
+    if not isinstance(np, int) or isinstance(np, bool) or np < 1:
+        raise CaseError(f"--np: the number of MPI ranks must be a whole number >= 1, got {np!r}")
     info = read_case_info(case)
     kind = info.get("kind")
-    if kind in ("cascade", "tank"):  # small cases: one stage, one rank
-        from ._cascade import summarise_cascade
-        from ._tank import summarise_tank
-
-        if np != 1:
-            raise CaseError(f"--np: a {kind} case runs on one rank")
-        require_openfoam()
-        run_serial_to_end(case, info, progress)
-        return (summarise_cascade if kind == "cascade" else summarise_tank)(case, log=log)
-    if not isinstance(np, int) or np < 1:
-        raise CaseError(f"--np: the number of MPI ranks must be a whole number >= 1, got {np!r}")
+    if kind in ("cascade", "tank") and np != 1:  # small cases: one stage, one rank
+        raise CaseError(f"--np: a {kind} case runs on one rank")
     require_openfoam()
+    lock = _prepare(case, info, np, log)
+    try:
+        if kind in ("cascade", "tank"):
+            from ._cascade import summarise_cascade
+            from ._tank import summarise_tank
+
+            run_serial_to_end(case, info, progress, lock, log)
+            return (summarise_cascade if kind == "cascade" else summarise_tank)(case, log=log)
+        return _run_stages(case, info, np, progress, lock, summarise, log)
+    finally:
+        lock.release()
+
+
+def _run_stages(case: Path, info: dict, np: int, progress: bool, lock: FolderLock, summarise, log) -> dict:
     decomposed = sorted(case.glob("processor*"))
     if decomposed and len(decomposed) != np:
         n = len(decomposed)
@@ -181,20 +367,19 @@ def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) ->
         _write_decompose_dict(case, np)
         foam_run(["decomposePar", "-force"], case, "decomposePar")
     cd = FoamFile(case / "system" / "controlDict")
+    plan = stages(info)
     bar = _progress_bar(case, latest_time(case), info["end_time"], progress)
     try:
-        for t_end, write_interval in stages(info):
-            t0 = latest_time(case)
-            if t0 >= t_end - 1e-9:
-                continue
+        for t_end, write_interval in legs(plan, latest_time(case)):
             cd["endTime"] = t_end
             cd["writeInterval"] = write_interval
             _restore_uref(case)
             start = time.perf_counter()
             try:
-                _interfoam(case, np, t0, t_end, bar)
+                _interfoam(case, np, latest_time(case), t_end, bar, lock)
             finally:
                 info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start, np=np)
+            drop_stopped_times(case, plan, log)
     finally:
         if bar is not None:
             bar.close()

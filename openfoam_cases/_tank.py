@@ -26,16 +26,23 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
-from mps._output import atomic_write, write_csv
+from fishway import atomic_write, write_csv, write_json
 from mps._scene import Scene, dump_toml, scene_file_tree
 from mps._validation import RELEASE_SHIFT_T, front_error
 
-from ._case import CASE_FORMAT, check_end_time, mesh_and_centres, write_case_atomically, write_fluid
+from ._case import (
+    CASE_FORMAT,
+    check_case_size,
+    check_end_time,
+    mesh_and_centres,
+    read_case_info,
+    write_case_atomically,
+    write_fluid,
+)
 from ._foam import FoamError, time_dirs
 from ._mesh import CaseError, _cells
 
 TANK_TEMPLATE = Path(__file__).parent / "template_tank"
-CASE_INFO = "case.json"
 KIND = "tank"
 
 
@@ -56,6 +63,7 @@ def build_tank_case(scene: Scene, dx: float, out: str | Path, end_time: float | 
     nx = _cells(tank.length, dx, "geometry.tank.length")
     ny = _cells(tank.height, dx, "geometry.tank.height")
     check_end_time(end_time)
+    check_case_size(nx * ny, 2, out)
     # No split gravity in a closed tank; the controlDict is the tank template's.
     return write_case_atomically(out, lambda case: _write(case, scene, dx, nx, ny, end_time), split_gravity=False,
                                  overlay=TANK_TEMPLATE)
@@ -138,7 +146,7 @@ def _write(case: Path, scene: Scene, dx: float, nx: int, ny: int, end_time: floa
     }
     if info["cells"] != nx * ny:
         raise CaseError(f"{case}: blockMesh made {info['cells']} cells, expected {nx * ny}")
-    (case / CASE_INFO).write_text(json.dumps(info, indent=2))
+    write_json(case / "case.json", info)
 
 
 def first_crossing(s: np.ndarray, alpha: np.ndarray, s0: float, level: float = 0.5) -> float:
@@ -163,7 +171,7 @@ def _read_line(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 def tank_series(case: Path) -> list[dict]:
     """One row per sampled time: t, front_x, column_height (m) and the water area (m^2)."""
-    info = json.loads((case / CASE_INFO).read_text())
+    info = read_case_info(case)
     dx = info["dx"]
     rows = [dict(info["initial"])]
     for t, folder in time_dirs(case / "postProcessing" / "lines"):
@@ -198,7 +206,7 @@ def _water_volume(case: Path) -> list[tuple[float, float]]:
 
 def summarise_tank(case: str | Path, log=print) -> dict:
     case = Path(case)
-    info = json.loads((case / CASE_INFO).read_text())
+    info = read_case_info(case)
     rows = tank_series(case)
     if len(rows) < 2:
         raise FoamError(f"{case}: fewer than two sampled times in postProcessing/lines; did interFoam run?")

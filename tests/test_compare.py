@@ -203,3 +203,26 @@ def test_cross_section_profiles_known_offset():
     for prof in p.values():
         assert prof["rms_over_u_ref"] == pytest.approx(0.2)
         assert prof["mps"] == pytest.approx(prof["y"])
+
+
+@needs_foam
+def test_scene_text_is_escaped_in_the_report_and_pictures(compared, tmp_path):
+    """A scene name with HTML, Markdown and mathtext in it reaches the report as text: no tag, no
+    emphasis, no link, and the pictures still render ('$' would start a formula)."""
+    import shutil
+
+    from compare import compare_runs
+
+    root, _ = compared
+    mps_dir = tmp_path / "mps"
+    shutil.copytree(root / "mps", mps_dir)
+    nasty = "<script>alert(1)</script> *x* [a](javascript:y) $\\\\frac{1}$ </title>"
+    text = (mps_dir / "scene.toml").read_text()
+    (mps_dir / "scene.toml").write_text(re.sub(r'name = "[^"]*"', f'name = "{nasty}"', text, count=1))
+    c = compare_runs(mps_dir, root / "vof", tmp_path / "out", log=lambda *a: None)
+    assert c["scene"].startswith("<script>")
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "<script" not in html and "<em>" not in html and "<a href" not in html
+    assert html.count("</title>") == 1
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
+    assert (tmp_path / "out" / "pictures" / "surface.png").stat().st_size > 1000

@@ -405,59 +405,73 @@ def test_log_law_friction_velocity_inverts_the_depth_mean(u_star):
         log_law_friction_velocity(0.0, 0.1, 1e-6)
 
 
-@pytest.mark.parametrize("uncorrected, window", [
-    pytest.param(False, (10.0, 16.0), id="fishway_numerics"),
-    pytest.param(True, (5.0, 10.0), id="uncorrected_gradient", marks=pytest.mark.xfail(strict=True, reason=(
-        "known defect, measured 2026-12-14 (README 'The method'): without the gradient correction the "
-        "channel settles at a depth-mean 0.38-0.45 m/s against the log law's 1.20 m/s; 85 % of the drag is "
-        "a bulk drag of the pressure correction, 14 % the wall-function stress"))),
-])
-def test_k_epsilon_open_channel_follows_the_log_law(uncorrected, window):
-    """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2, with
-    the fishway scenes' numerics (scenes/plunging.toml): the channel's resistance at its mean speed
-    U against the smooth-wall log law's (kappa 0.41, E 9.8, the wall function's).
-
-    The depth-mean momentum balance of a periodic channel is dU/dt = g_x - u*^2 / H (the mean
-    pressure gradient along x vanishes), so the mean's acceleration over a window gives the
-    channel's friction velocity u* at the window's mean speed without waiting for equilibrium,
-    which takes ~200 s from rest and ~60 s from a plug at the log law's mean (the relaxation time
-    U / (2 g_x) = 25 s).  The water starts as that plug (1.195 m/s, u* = 0.05 m/s); the window is
-    10-16 s, after the profile has formed, 5-10 s for the uncorrected variant, whose drag shows
-    at once (windows measured 2026-12-19, 2 threads, the mean read every second: fishway
-    numerics 0.908 / 0.942 / 0.926 / 0.908 / 0.903 / 0.909 over 2-5 / 5-10 / 8-12 / 10-16 /
-    12-18 / 15-25 s; uncorrected 1.30 / 1.62 / 1.71 / 1.98 / 2.06 / 2.32; until then the test
-    read 15-25 s for both: 240 s of the suite, against 97 s alone now).  Against the log law's u* at
-    the same U: within 15 %, the
-    tolerance the test had on the settled mean (U ~ u* ln u*, so 15 % in u* at one U is ~15 % in U
-    at one u*), for the wall function's y and the coarse depth (10 particles).
-
-    Over 15-25 s (2026-12-18, one thread): U 1.245 / 1.271 m/s at 15 / 25 s, u* ratio 0.904; the
-    settled state (1.30-1.31 m/s over 40-54 s; the test's earlier form read it at 40 / 60 s, for
-    four times the wall time) gives 0.91 (u* = 0.05 where the log law has 0.0547).  A channel
-    without resistance accelerates at g_x (ratio 0); the uncorrected variant falls from 0.828 to
-    0.648 m/s over the window: ratio 2.03.
-    The uncorrected variant is the min-pressure form without GC (the plunging scene's
-    'corrected_shell' always takes GC)."""
-    import tomllib
-
+def _channel_friction_ratio(numerics: dict, window: tuple[float, float], seed: int | None) -> float:
+    """The k-epsilon channel's u* over the log law's at its mean speed U, from the depth-mean
+    momentum balance of a periodic channel, dU/dt = g_x - u*^2 / H (no mean pressure gradient
+    along x), over ``window`` (s).  The water starts as a plug at the log law's mean (1.195 m/s,
+    u* = 0.05 m/s), with ``seed``: perturbed by 1 % of it in velocity and 1e-3 d0 in position."""
     from mps._validation import CHANNEL_DEPTH as H
     from mps._validation import CHANNEL_SLOPE_G as gx
     from mps._validation import log_law_friction_velocity, log_law_mean_speed, open_channel_scene
 
-    with open(ROOT / "scenes" / "plunging.toml", "rb") as fh:
-        numerics = tomllib.load(fh)["numerics"]
-    if uncorrected:
-        numerics.update(gradient="min_pressure", gradient_correction=False)
     nu = 1e-6
     t_a, t_b = window
-    sim = Simulation(open_channel_scene(numerics, end_time=t_b, output_interval=t_b - t_a))
-    sim.vel[: sim.n_fluid, 0] = log_law_mean_speed(np.sqrt(gx * H), H, nu)
+    # Output times every second, so that both ends of the window are output times ``run`` stops at
+    # (until 2026-12-23 the interval was t_b - t_a, and u_a was read at the output time before t_a).
+    sim = Simulation(open_channel_scene(numerics, end_time=t_b, output_interval=1.0))
+    u0 = log_law_mean_speed(np.sqrt(gx * H), H, nu)
+    sim.vel[: sim.n_fluid, 0] = u0
+    if seed is not None:
+        rng = np.random.default_rng(seed)
+        sim.vel[: sim.n_fluid] += 1e-2 * u0 * rng.standard_normal((sim.n_fluid, 2))
+        sim.pos[: sim.n_fluid] += 1e-3 * sim.d0 * rng.standard_normal((sim.n_fluid, 2))
     sim.run(until=t_a)
+    assert sim.t == pytest.approx(t_a)
     u_a = sim.vel[: sim.n_fluid, 0].mean()
     sim.run()
     u_b = sim.vel[: sim.n_fluid, 0].mean()
-    acceleration = (u_b - u_a) / (t_b - t_a)
-    resistance = gx - acceleration  # u*^2 / H
+    resistance = gx - (u_b - u_a) / (t_b - t_a)  # u*^2 / H
     assert resistance > 0.0, (u_a, u_b)  # a channel without resistance accelerates at g_x
-    ratio = np.sqrt(resistance * H) / log_law_friction_velocity(0.5 * (u_a + u_b), H, nu)
-    assert ratio == pytest.approx(1.0, abs=0.15), (u_a, u_b, ratio)
+    return float(np.sqrt(resistance * H) / log_law_friction_velocity(0.5 * (u_a + u_b), H, nu))
+
+
+CHANNEL_WINDOW = (8.0, 14.0)
+"""s: after the wall profile has formed (from a plug, about 5 s), the window of the least spread."""
+CHANNEL_SEEDS = (1, 2, 3)
+"""Three perturbed starts: the channel's u* ratio is a statistic of a chaotic flow, and each start
+settles into its own particle arrangement, whose wall drag a longer window does not average out
+(docs/notes/2026-12-23-log-law-channel-spread.md: 67 starts, 1 and 2 threads, two sizes of
+perturbation: 0.897 +- 0.017 over 8-14 s, 0.865-0.964).  The mean of three spreads by 0.010, so
+the bound 0.85 lies 4.9 of its standard deviations below; of 20 000 triples drawn from the 67, the
+lowest mean was 0.869."""
+
+
+def test_k_epsilon_open_channel_follows_the_log_law():
+    """A periodic open channel on a flat floor, depth H = 0.1 m, driven by g_x = 0.025 m/s^2, with
+    the fishway scenes' numerics (scenes/plunging.toml): the channel's resistance at its mean speed
+    against the smooth-wall log law's (kappa 0.41, E 9.8, the wall function's), within 15 % in u*
+    (U ~ u* ln u*, so about 15 % in U at one u*), for the wall function's y and the coarse depth
+    (10 particles).  The mean over CHANNEL_SEEDS: one start's ratio varies by 0.017 from start to
+    start (measured with 1 and 2 threads; another CPU's round-off is one more perturbation)."""
+    import tomllib
+
+    with open(ROOT / "scenes" / "plunging.toml", "rb") as fh:
+        numerics = tomllib.load(fh)["numerics"]
+    ratios = [_channel_friction_ratio(numerics, CHANNEL_WINDOW, seed) for seed in CHANNEL_SEEDS]
+    assert float(np.mean(ratios)) == pytest.approx(1.0, abs=0.15), ratios
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known defect, measured 2026-12-14 (README 'The method'): without the "
+    "gradient correction the channel settles at a depth-mean 0.38-0.45 m/s against the log law's 1.20 m/s; "
+    "85 % of the drag is a bulk drag of the pressure correction, 14 % the wall-function stress"))
+def test_k_epsilon_open_channel_without_the_gradient_correction_follows_the_log_law():
+    """The same channel with the min-pressure gradient without GC (the plunging scene's
+    'corrected_shell' always takes GC), one unperturbed start over 5-10 s: its ratio, 1.62, is
+    far outside the bound whatever the start (the drag shows at once)."""
+    import tomllib
+
+    with open(ROOT / "scenes" / "plunging.toml", "rb") as fh:
+        numerics = tomllib.load(fh)["numerics"]
+    numerics.update(gradient="min_pressure", gradient_correction=False)
+    assert _channel_friction_ratio(numerics, (5.0, 10.0), None) == pytest.approx(1.0, abs=0.15)

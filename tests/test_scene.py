@@ -71,7 +71,7 @@ def test_bad_values_name_the_key(override, key):
 
 
 def test_missing_file_and_bad_toml(tmp_path):
-    with pytest.raises(SceneError, match="cannot read"):
+    with pytest.raises(SceneError, match="nope.toml: missing"):
         load_scene(tmp_path / "nope.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[scene\nname=1")
