@@ -19,7 +19,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from fishway import FolderLock, RunFileError, StopRequest, claim_folder, folder_tool
+from fishway import FolderLock, RunFileError, StopRequest, claim_folder, folder_tool, read_json
 
 from . import _kernels as K
 from ._budget import DT_FLOOR, check_frames, check_size, check_steps, free_fall_speed, reference_dt
@@ -559,8 +559,10 @@ class Simulation:
         rd = RunDirectory(claim_folder(out, "mps", force=force))
         lock = FolderLock(rd.path, "an MPS run").acquire()
         if rd.holds_run():
-            summary = rd.path / rd.SUMMARY
-            finished = summary.exists() and '"status": "completed"' in summary.read_text(errors="replace")
+            try:
+                finished = read_json(rd.path / rd.SUMMARY, "the run's summary").get("status") == "completed"
+            except RunFileError:
+                finished = False  # none, or cut short: not a finished run
             if (rd.has_checkpoint() or finished) and not force:
                 lock.release()
                 raise RunFileError(f"{rd.path}: already holds a run; continue it with --resume {rd.path}, "
@@ -627,8 +629,13 @@ class Simulation:
             self.collisions = int(meta.get("collisions", 0))
             # The neighbour list comes back as it was, so the resumed run sums over the same pairs in
             # the same order as the uninterrupted one: bit for bit.
-            self.neighbours.restore({k[len("neighbours."):]: v for k, v in arrays.items()
-                                     if k.startswith("neighbours.")})
+            if "neighbours.start" in arrays:
+                self.neighbours.restore({k[len("neighbours."):]: v for k, v in arrays.items()
+                                         if k.startswith("neighbours.")})
+            else:  # a checkpoint from before the list was kept: rebuilt where it was built
+                ref = self.pos.copy()
+                ref[: self.n_fluid] = arrays["neighbour_ref_pos"]
+                self.neighbours.build(ref)
             self.neighbours.builds = meta["builds"]
             self._force_rebuild = meta["force_rebuild"]  # a periodic wrap the list could not follow
         except (KeyError, TypeError, ValueError) as e:
