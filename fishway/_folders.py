@@ -96,7 +96,7 @@ def claim_folder(path: str | Path, tool: str, force: bool = False, runs_inside: 
     if foreign and not force:
         shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
         raise RunFileError(f"{path}: holds files this suite did not write ({shown}); choose an empty or new "
-                           "folder, or pass --force to write beside them")
+                           "folder, or pass --force to write into it anyway (files of the same names are replaced)")
     atomic_write(path / MARK, tool + "\n")
     return path
 
