@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test openfoam plunging streaming case-check vof_convergence vof_cascade dam_break accuracy bench lint clean
+.PHONY: test openfoam plunging streaming case-check vof_convergence vof_cascade dam_break accuracy bench status lint clean
 
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
@@ -100,10 +100,15 @@ accuracy: $(STAMP) openfoam
 # -> bench/fishway.json (plunging three times, its median reported: this machine's speed drifts);
 # the interFoam plunging reference at two mesh sizes -> bench/results.json.
 bench: $(STAMP) openfoam
-	$(PY) bench/bench_dam_break.py --out bench/results.json
-	$(PY) bench/bench_fishway.py --scenes plunging --repeats 3 --out bench/fishway.json
-	$(PY) bench/bench_fishway.py --scenes streaming --out bench/fishway.json
-	$(PY) bench/bench_vof.py --scene plunging --dx 0.01 0.005 --out bench/results.json
+	$(PY) -m bench.bench_dam_break --out bench/results.json
+	$(PY) -m bench.bench_fishway --scenes plunging --repeats 3 --out bench/fishway.json
+	$(PY) -m bench.bench_fishway --scenes streaming --out bench/fishway.json
+	$(PY) -m bench.bench_vof --scene plunging --dx 0.01 0.005 --out bench/results.json
+
+# README's "Where it stands": the figures of results/ (whatever make plunging, make streaming and
+# make dam_break left there) into docs/status.json, then the table from it and bench/*.json.
+status: $(STAMP)
+	$(PY) -m compare.status record --results results
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check fishway mps openfoam_cases compare tests bench

@@ -4,7 +4,7 @@ Each level runs the first steps of the collapse from rest (the column starts to 
 pressure solve is warm-started from the last step) after one untimed warm-up step that keeps the
 numba compile out of the figures.  Particle-steps count fluid + wall particles (those the step
 updates or solves for); dummies are excluded.  Run: ``make bench`` or
-``python bench/bench_dam_break.py --out bench/results.json [--levels 12 24 ...]``.
+``python -m bench.bench_dam_break --out bench/results.json [--levels 12 24 ...]``.
 """
 
 from __future__ import annotations
@@ -17,12 +17,11 @@ import sys
 import time
 from pathlib import Path
 
+import numba
+
+from mps import Simulation, load_scene
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-import numba  # noqa: E402
-
-from mps import Simulation, load_scene  # noqa: E402
 
 A = 0.146  # m, column width in scenes/dam_break.toml
 
@@ -35,7 +34,7 @@ def bench_level(across: int, steps: int, solver: str | None = None, repeats: int
 def median_run(runs: list[dict]) -> dict:
     """Runs of one level from the same initial state (the same steps and iterations each time; only
     the wall time differs): the run with the median wall time, with every run's ms per step.  The
-    machine's memory speed drifts by tens of percent within minutes (README "Speed"), and the
+    machine's memory speed drifts by tens of percent within minutes (docs/speed.md), and the
     largest level, whose matrix streams from memory, feels it most: one run per level moved the
     cost growth from 1.36x to 1.71x between two runs of the whole bench."""
     runs = sorted(runs, key=lambda r: r["wall_s"])

@@ -3,7 +3,7 @@
 Each scene runs whole, frames off (the solver alone), after a warm-up step that keeps the numba
 compile out of the figures.  Targets (issue 3): plunging under 60 s, streaming under 4 minutes on
 the 2-core development machine.  Run: ``make bench`` or
-``python bench/bench_fishway.py --out bench/fishway.json [--scenes plunging] [--end-time 24] [--repeats 3]``.
+``python -m bench.bench_fishway --out bench/fishway.json [--scenes plunging] [--end-time 24] [--repeats 3]``.
 
 This machine's speed varies by up to a third from one minute to the next (a virtual machine
 among others), so ``--repeats`` runs each scene several times: ``wall_s`` is the median run's
@@ -20,13 +20,12 @@ import sys
 import time
 from pathlib import Path
 
+import numba
+
+from fishway import atomic_write
+from mps import Simulation, load_scene
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-import numba  # noqa: E402
-
-from mps import Simulation, load_scene  # noqa: E402
-from mps._output import atomic_write  # noqa: E402
 
 TARGET_S = {"plunging": 60.0, "streaming": 240.0}
 

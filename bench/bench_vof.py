@@ -5,7 +5,7 @@ case at a time; the wall time is interFoam's alone (mesh generation and the summ
 ``case.json`` records it.  The figures go under the key ``interFoam_fishway`` of
 bench/results.json, beside the MPS figures, without touching them.
 
-Run: ``python bench/bench_vof.py --scene plunging --dx 0.01 0.005 [--np 1] [--out bench/results.json]``;
+Run: ``python -m bench.bench_vof --scene plunging --dx 0.01 0.005 [--np 1] [--out bench/results.json]``;
 ``--record DIR ...`` adds finished cases instead of running new ones (the figures they measured).
 """
 
@@ -20,16 +20,14 @@ import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+from fishway import atomic_write
+from openfoam_cases import build_case, run_case
 
-from mps._output import atomic_write  # noqa: E402
-from openfoam_cases import build_case  # noqa: E402
-from openfoam_cases._run import run_case  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def figures(case: Path) -> dict:
-    from mps._scene import load_scene
+    from fishway import load_scene
 
     s = json.loads((case / "summary.json").read_text())
     per_s = s["wall_time_s"] / s["t"]

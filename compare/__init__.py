@@ -11,12 +11,11 @@ from ._metrics import (
     velocity_difference,
 )
 from ._report import CompareError, compare_runs
-from ._snapshot import Snapshot, mps_snapshots, vof_snapshots
+from ._snapshot import mps_snapshots, vof_snapshots
 
 __all__ = [
     "CompareError",
     "Grid",
-    "Snapshot",
     "TimeMeanOnGrid",
     "compare_runs",
     "dips_then_peaks",

@@ -3,7 +3,7 @@
 Errors (every one measured from a run, none extrapolated):
 
 - dam break: RMS of Z(T) = front / a against Martin & Moyce for T <= 3, raw and with the fixed
-  release shift (``mps._validation.RELEASE_SHIFT_T``, stated in advance), per solver and
+  release shift (``fishway.RELEASE_SHIFT_T``, stated in advance), per solver and
   resolution; and the RMS of Z(T) against the same solver's finest run (self-convergence);
 - fishway: against the finest run of the same solver, the relative error of the mean crest
   discharge, the RMS of the mean surface profile over the mean depth, and the RMS of the time-mean
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mps._output import atomic_write
+from fishway import atomic_write
 
 from ._sweep import Case
 
@@ -88,7 +88,7 @@ def plan(quick: bool = False, scenes: tuple[str, ...] = ("plunging",)) -> list[C
 
 def _scene_d0(path: str) -> float:
     """The d0 a scene file runs at (m): where its fishway options are measured."""
-    from mps._scene import load_scene
+    from fishway import load_scene
 
     from ._sweep import ROOT
 
@@ -106,7 +106,7 @@ their own d0 (the options: q within 2.3 % / 2.4 %, inside the run-to-run spread)
 pressure error stays near rtol at every level (7e-4 to 1e-3 of its norm at 5 mm as at 10 mm, on
 solves captured from the plunging runs), but under refinement it biases the discharge: the
 plunging ladder at 1e-3 carried 2-4 % more than at 1e-6 at each of 7.5, 6 and 5 mm (0.0364 /
-0.0370 / 0.0394 against 0.0348 / 0.0358 / 0.0377 m^2/s; README "Accuracy versus time").  A
+0.0370 / 0.0394 against 0.0348 / 0.0358 / 0.0377 m^2/s; docs/accuracy.md).  A
 convergence ladder must not mix the solve's error into the discretisation's, so its finer levels
 solve to the tolerance the dam break is measured at (1.15-1.2x the cost there)."""
 
@@ -146,7 +146,7 @@ def observed_orders(h: list[float], e: list[float]) -> list[float | None]:
 def relative_front_errors(r: dict) -> dict:
     """RMS of (Z_sim - Z_measured) / Z_measured over T <= 3, raw and shifted: the error as a share
     of the distance the front has run (the headline's "5 %" and "2 %")."""
-    from mps._validation import RELEASE_SHIFT_T, front_error
+    from fishway import RELEASE_SHIFT_T, front_error
 
     t, x = np.asarray(r["front_t"]), np.asarray(r["front_Z"]) * A
     out = {}
@@ -169,7 +169,7 @@ def front_difference(a: dict, b: dict) -> float:
 
 def fishway_difference(a: dict, b: dict) -> dict:
     """Errors of run a against run b (same scene): q, the mean surface and the time-mean velocity."""
-    from mps._scene import load_scene
+    from fishway import load_scene
 
     from ._grid import Grid, TimeMeanOnGrid
     from ._metrics import relative_difference, surface_difference, velocity_difference

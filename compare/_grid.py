@@ -93,7 +93,7 @@ class TimeMeanOnGrid:
 
     def add(self, snap) -> np.ndarray:
         """Add one snapshot; returns its (m, 2) gridded velocity (NaN where dry)."""
-        u = interpolate(snap.points, snap.velocity, self.grid.nodes, self.radius)
+        u = interpolate(snap.pos, snap.vel, self.grid.nodes, self.radius)
         wet = np.isfinite(u[:, 0])
         self.su[wet] += u[wet]
         self.suu[wet] += u[wet] ** 2

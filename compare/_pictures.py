@@ -6,13 +6,13 @@ from pathlib import Path
 
 import numpy as np
 
-from mps._pictures import _pyplot, _save, _weirs
+from fishway import draw_weirs, pyplot, save_png
 
 COLOURS = {"mps": "tab:blue", "interFoam": "tab:orange"}
 
 
 def _frame(ax, fw, top: float) -> None:
-    _weirs(ax, fw)
+    draw_weirs(ax, fw)
     ax.set_xlim(-fw.weir_thickness - 0.01, fw.pool_length + 0.05)
     ax.set_ylim(-fw.drop - 0.02, top)
     ax.set_aspect("equal")
@@ -21,26 +21,26 @@ def _frame(ax, fw, top: float) -> None:
 
 def velocity_side_by_side(pairs, fw, path: Path, title: str, arrow: float = 0.05, vmax: float = 2.0) -> None:
     """Instantaneous vectors at matched times: one row per time, MPS left, interFoam right."""
-    plt = _pyplot()
-    top = max(max(s.points[:, 1].max() for pair in pairs for s in pair), fw.fill_depth) + 0.03
+    plt = pyplot()
+    top = max(max(s.pos[:, 1].max() for pair in pairs for s in pair), fw.fill_depth) + 0.03
     w = fw.pool_length + fw.weir_thickness + 0.06
     fig, axes = plt.subplots(len(pairs), 2, figsize=(9.0, 0.4 + len(pairs) * 4.2 * top / w), squeeze=False)
     for row, pair in zip(axes, pairs, strict=True):
         for ax, s in zip(row, pair, strict=True):
             _frame(ax, fw, top)
-            speed = np.hypot(*s.velocity.T)
-            ax.quiver(s.points[:, 0], s.points[:, 1], s.velocity[:, 0], s.velocity[:, 1], speed, cmap="viridis",
+            speed = np.hypot(*s.vel.T)
+            ax.quiver(s.pos[:, 0], s.pos[:, 1], s.vel[:, 0], s.vel[:, 1], speed, cmap="viridis",
                       angles="xy", scale_units="xy", scale=1.0 / arrow, width=0.002, clim=(0, vmax))
             ax.set_title(f"{s.solver}, t = {s.t:.1f} s", fontsize=9)
     fig.suptitle(f"{title}: velocity (an arrow {arrow:g} m long is 1 m/s; colour: speed 0-{vmax:g} m/s)", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def mean_fields(grid, means: dict, fw, path: Path, title: str) -> None:
     """Time-mean velocity of each solver on the common grid and the magnitude of their difference."""
-    plt = _pyplot()
+    plt = pyplot()
     xc, yc = grid.axes
     X, Y = np.meshgrid(xc, yc, indexing="ij")
     (na, ua), (nb, ub) = means.items()
@@ -63,14 +63,14 @@ def mean_fields(grid, means: dict, fw, path: Path, title: str) -> None:
     axes[2].set_title(f"|{na} - {nb}| where both are water", fontsize=9)
     fig.colorbar(pc, ax=axes[2], label="m/s", shrink=0.8)
     fig.suptitle(title, fontsize=9)
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def velocity_profiles(profiles: dict, path: Path, title: str) -> None:
     """Time-mean u(y) of both solvers at the cross-section stations (``compare._metrics.
     cross_section_profiles``): one panel per station."""
-    plt = _pyplot()
+    plt = pyplot()
     stations = list(profiles)
     fig, axes = plt.subplots(1, len(stations), figsize=(3.2 * len(stations), 4.0), sharey=True, squeeze=False)
     for ax, x in zip(axes[0], stations, strict=True):
@@ -85,13 +85,13 @@ def velocity_profiles(profiles: dict, path: Path, title: str) -> None:
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"{title}: time-mean streamwise velocity across the pool", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def surfaces(results: dict, fw, path: Path, title: str) -> None:
     """Time-mean surface eta(x) of each solver with +- one standard deviation."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 3.6))
     for name, r in results.items():
         x = np.asarray(r["surface_x"], float)
@@ -99,20 +99,20 @@ def surfaces(results: dict, fw, path: Path, title: str) -> None:
         s = np.asarray(r["surface_std"], float)
         ax.plot(x, m, color=COLOURS.get(name), label=f"{name} (time mean)")
         ax.fill_between(x, m - s, m + s, color=COLOURS.get(name), alpha=0.2, lw=0)
-    _weirs(ax, fw)
+    draw_weirs(ax, fw)
     ax.set_xlim(-fw.weir_thickness - 0.01, fw.pool_length + 0.05)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("eta (m above the pool floor)")
     ax.legend(fontsize=8)
     ax.set_title(f"{title}: free surface over the developed period (band: +- 1 std)", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def discharges(series: dict, results: dict, path: Path, title: str) -> None:
     """q(t) over the crest of each solver, with the developed-period means."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 3.4))
     for name, rows in series.items():
         t = np.array([r["t"] for r in rows[1:]])
@@ -125,5 +125,5 @@ def discharges(series: dict, results: dict, path: Path, title: str) -> None:
     ax.legend(fontsize=8)
     ax.set_title(f"{title}: discharge per unit width (bars: developed-period means)", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)

@@ -15,18 +15,20 @@ from pathlib import Path
 import numpy as np
 
 from fishway import (
+    QT_PLUNGING_LIMIT,
+    REGIME_THRESHOLD,
     atomic_write,
     claim_folder,
     html_text,
+    load_scene,
     markdown_code,
     markdown_text,
+    picture_times,
     plot_text,
     read_csv_rows,
     read_json,
     write_json,
 )
-from mps._fishway import QT_PLUNGING_LIMIT, REGIME_THRESHOLD, picture_times
-from mps._scene import load_scene
 
 from . import _pictures as pics
 from ._grid import Grid, TimeMeanOnGrid
@@ -47,15 +49,22 @@ TOL_Q = 0.10
 TOL_SURFACE = 0.10
 """Mean surface profiles within 10 % of the mean depth (issue 5's aim)."""
 TOL_CORRELATION = 0.8
-"""Time-mean velocity vector correlation at least 0.8 (issue 5's aim for the plunging case)."""
+"""Aim, not a gate: time-mean velocity vector correlation at least 0.8 (issue 5's aim for the
+plunging case).  The two solvers model turbulence differently (MPS without a closure, interFoam
+k-epsilon), so their fields differing validates neither; measured references judge them."""
 TOL_VELOCITY_RMS = 0.3
-"""RMS difference of the time-mean velocity under 0.3 of the crest velocity: the jet's path is
-the same (a jet on the floor against one at the surface differs by about one crest velocity)."""
+"""Aim, not a gate: RMS difference of the time-mean velocity under 0.3 of the crest velocity: the
+jet's path is the same (a jet on the floor against one at the surface differs by about one crest
+velocity)."""
 
 
 MEASURES = ("q_crest", "Qt", "u_crest", "surface_x", "surface_mean", "regime", "R", "q_spread_1s",
             "developed_period_s")
 """What each solver's measures must hold for the comparison (a truncated file is named in one line)."""
+
+REPORT_FORMAT = 2
+"""What the comparison computes and writes, as a number: bumped whenever it changes (2: the velocity
+fields an aim, not a gate), so that a report of an older format is made again (``compare.pipeline``)."""
 
 POOL_KEYS = ("slope", "pool_length", "weir_height", "weir_thickness", "fill_depth", "top")
 """The [fishway] keys that make the pool: both runs must agree on them (the analysis keys may differ)."""
@@ -75,15 +84,25 @@ def _series(path: Path) -> list[dict]:
     return read_csv_rows(path, "a run's series")
 
 
-def _metric(value, tolerance=None, sense: str = "", passed=None, **extra) -> dict:
-    """One metric: value, tolerance and pass (``sense`` '<=' or '>=' decides pass from tolerance)."""
+def _metric(value, tolerance=None, sense: str = "", passed=None, gate: bool = True, **extra) -> dict:
+    """One metric: value, tolerance and pass (``sense`` '<=' or '>=' decides pass from tolerance).
+    ``gate`` False: an aim, reported with its verdict, that does not decide ``passed``."""
     if passed is None and tolerance is not None and value is not None and not (
         isinstance(value, float) and math.isnan(value)
     ):
         passed = bool(value <= tolerance) if sense == "<=" else bool(value >= tolerance)
     elif passed is None and tolerance is not None:
         passed = False
-    return {"value": value, "tolerance": tolerance, "sense": sense, "pass": passed, **extra}
+    return {"value": value, "tolerance": tolerance, "sense": sense, "pass": passed, "gate": gate, **extra}
+
+
+def _verdict(d: dict) -> str:
+    """'pass', 'fail', or for an aim 'meets the aim' / 'below the aim'; '' for a reported value."""
+    if d["pass"] is None:
+        return ""
+    if not d.get("gate", True):
+        return "meets the aim" if d["pass"] else "below the aim"
+    return "pass" if d["pass"] else "fail"
 
 
 def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, log=print,
@@ -169,8 +188,10 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
             None if None in cw.values() else relative_difference(cw["mps"], cw["interFoam"]),
             mps=cw["mps"], interFoam=cw["interFoam"], head_mps=results["mps"].get("head_over_crest"),
             head_interFoam=results["interFoam"].get("head_over_crest"), unit=""),
-        "velocity_mean_correlation": _metric(vel["correlation"], TOL_CORRELATION, ">=", nodes=vel["nodes"]),
-        "velocity_mean_rms_over_u_crest": _metric(vel["rms_difference"], TOL_VELOCITY_RMS, "<=", u_ref=u_ref),
+        "velocity_mean_correlation": _metric(vel["correlation"], TOL_CORRELATION, ">=", gate=False,
+                                             nodes=vel["nodes"]),
+        "velocity_mean_rms_over_u_crest": _metric(vel["rms_difference"], TOL_VELOCITY_RMS, "<=", gate=False,
+                                                  u_ref=u_ref),
         "velocity_fluctuation_rms_over_u_crest": _metric(fluct["rms_difference"]),
         "velocity_fluctuation_correlation": _metric(fluct["correlation"]),
     }
@@ -228,14 +249,15 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "wall_time": wall,
         "cross_sections": profiles,
         "metrics": metrics,
-        "passed": all(m["pass"] for m in metrics.values() if m["pass"] is not None),
+        "passed": all(m["pass"] for m in metrics.values() if m["pass"] is not None and m["gate"]),
         "inputs_sha256": inputs_sha256,
+        "report_format": REPORT_FORMAT,
     }
     write_json(out_dir / "comparison.json", comparison)
     md = report_markdown(comparison, results, pairs != [])
     atomic_write(out_dir / "report.md", md)
     atomic_write(out_dir / "report.html", _html(md, scene.name))
-    failed = [k for k, m in metrics.items() if m["pass"] is False]
+    failed = [k for k, m in metrics.items() if m["pass"] is False and m["gate"]]
     log(f"{scene.name}: comparison written to {out_dir}/report.md (html, comparison.json, pictures/); "
         + (f"{len(failed)} metric(s) outside tolerance: {', '.join(failed)}" if failed
            else "every metric within tolerance"))
@@ -250,8 +272,10 @@ def print_summary(c: dict) -> None:
             continue
         v = m["value"]
         val = f"{v:.4g}" if isinstance(v, float) else str(v)
-        tol = f" (tolerance {m['sense']} {m['tolerance']:g})" if m["tolerance"] is not None else ""
-        print(f"  {'pass' if m['pass'] else 'FAIL'}  {name} = {val}{tol}")
+        word = "aim" if not m.get("gate", True) else "tolerance"
+        tol = f" ({word} {m['sense']} {m['tolerance']:g})" if m["tolerance"] is not None else ""
+        verdict = _verdict(m)
+        print(f"  {verdict.upper() if verdict == 'fail' else verdict}  {name} = {val}{tol}")
 
 
 def _closure(scene, solver: str) -> str:
@@ -301,15 +325,21 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
         "",
         "## Metrics",
         "",
-        "| metric | MPS | interFoam | value | tolerance | pass |",
+        "A tolerance is a gate of `make plunging`; an aim is reported with its verdict and decides nothing:",
+        "the velocity fields of two models with different turbulence treatment differing validates neither",
+        "(measured references judge them).",
+        "",
+        "| metric | MPS | interFoam | value | tolerance or aim | verdict |",
         "|---|---:|---:|---:|---:|:---:|",
     ]
     for name, d in m.items():
         if name.endswith(("_mps", "_interFoam")):
             continue
-        tol = f"{d['sense']} {_fmt(d['tolerance'])}" if d["tolerance"] is not None else "reported"
+        word = "" if d.get("gate", True) else "aim "
+        tol = f"{word}{d['sense']} {_fmt(d['tolerance'])}" if d["tolerance"] is not None else "reported"
+        verdict = _verdict(d)
         lines.append(f"| {name} | {_fmt(d.get('mps'))} | {_fmt(d.get('interFoam'))} | {_fmt(d['value'])} | {tol} | "
-                     f"{'' if d['pass'] is None else ('pass' if d['pass'] else '**fail**')} |")
+                     f"{'**fail**' if verdict == 'fail' else verdict} |")
     lines += ["", "Per solver:", "", "| metric | MPS | interFoam | pass (MPS / interFoam) |", "|---|---:|---:|:---:|"]
     seen = sorted({k.rsplit("_", 1)[0] for k in m if k.endswith(("_mps", "_interFoam"))})
     for base in seen:

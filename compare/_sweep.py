@@ -29,9 +29,7 @@ from concurrent.futures import as_completed as local_as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from fishway import RunFileError, read_json
-from mps._output import atomic_write
-from mps._scene import dump_toml, scene_file_tree
+from fishway import RunFileError, atomic_write, dump_toml, read_json, scene_file_tree
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULT = "result.json"
@@ -123,8 +121,8 @@ def scene_changed(case: Case, folder: Path) -> bool:
     comments or layout do not count; for interFoam also whether its case was generated in an older
     format (``openfoam_cases._case.CASE_FORMAT``: the generator changed what it computes).  A failed
     case, which may have no run folder, is never stale (``retry_failed`` runs it again)."""
-    from mps._scene import SceneError, load_scene
-    from openfoam_cases._case import CASE_FORMAT
+    from fishway import SceneError, load_scene
+    from openfoam_cases import CASE_FORMAT
 
     ran = _ran_scene(case, folder)
     if not ran.exists():
@@ -166,8 +164,8 @@ def _scene_sets(case: Case) -> list[str]:
 def _run_mps(case: Case, folder: Path) -> dict:
     import numba
 
+    from fishway import RELEASE_SHIFT_T, front_error
     from mps import Simulation, load_scene
-    from mps._validation import RELEASE_SHIFT_T, front_error
 
     numba.set_num_threads(THREADS_PER_CASE)
     fishway = case.group in ("plunging", "streaming")
@@ -195,7 +193,7 @@ def _run_mps(case: Case, folder: Path) -> dict:
         "run": str(folder / "run"),
     }
     if fishway:
-        from mps._fishway import analyse_run
+        from mps import analyse_run
 
         fw = analyse_run(folder / "run", log=lambda m: None)
         out.update(_fishway_measures(fw))
@@ -223,7 +221,7 @@ def _fishway_measures(s: dict) -> dict:
 
 def _run_vof(case: Case, folder: Path) -> dict:
     from openfoam_cases import build_case
-    from openfoam_cases._run import run_case as run_foam
+    from openfoam_cases import run_case as run_foam
 
     c = folder / "case"
     if not (c / "case.json").exists():  # else an interrupted attempt of this scene: resumed

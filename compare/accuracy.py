@@ -18,9 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from fishway import RunFileError, claim_folder
-from mps._output import atomic_write
-from mps._validation import RELEASE_SHIFT_T
+from fishway import RELEASE_SHIFT_T, RunFileError, atomic_write, claim_folder
 
 from ._accuracy import plan, write_report
 from ._sweep import ROOT, THREADS_PER_CASE, execute

@@ -48,7 +48,7 @@ from openfoam_cases import (
     run_case,
 )
 
-from ._report import CompareError, compare_runs, print_summary
+from ._report import REPORT_FORMAT, CompareError, compare_runs, print_summary
 from ._sweep import solved_scene
 
 STAGES = ("fishway", "mps", "vof_fine", "vof_cascade")
@@ -160,7 +160,8 @@ def compare_stage(mps: Path, vof: Path, out: Path) -> dict:
             c = read_json(done, "the comparison")
         except RunFileError:
             c = {}
-        if c.get("inputs_sha256") == inputs and (out / "report.md").exists():
+        same = c.get("inputs_sha256") == inputs and c.get("report_format") == REPORT_FORMAT
+        if same and (out / "report.md").exists():
             _log(f"{out}: the comparison of these runs is done; reused")
             return c
     return compare_runs(mps, vof, out, log=_log, inputs_sha256=inputs)

@@ -1,13 +1,15 @@
 """fishway-mps: the semi-implicit MPS method of Koshizuka & Oka as the seed paper uses it
 (Gotoh, Sakai & Shibahara), driven by scene files."""
 
+from fishway import Scene, SceneError, front_error, martin_moyce
+
+from ._checks import check_mps_scene, load_scene
+from ._constants import Constants
 from ._effects import EFFECTS
 from ._fishway import analyse_run
 from ._pressure import PRESSURE_SOLVERS
-from ._scene import Scene, SceneError, load_scene
-from ._simulation import Constants, RunInterrupted, Simulation, SimulationError
+from ._simulation import RunInterrupted, Simulation, SimulationError
 from ._stages import GRADIENTS, SOURCES
-from ._validation import front_error, martin_moyce
 
 __all__ = [
     "EFFECTS",
@@ -21,6 +23,7 @@ __all__ = [
     "Simulation",
     "SimulationError",
     "analyse_run",
+    "check_mps_scene",
     "front_error",
     "load_scene",
     "martin_moyce",

@@ -1,4 +1,4 @@
-"""Command line: ``python -m mps run SCENE [--set k=v ...] [--initial-vof CASE --initial-time T] --out DIR``,
+"""Command line: ``python -m mps run SCENE [--set k=v ...] [--initial-water FILE] --out DIR``,
 ``--resume DIR``, ``plan SCENE``,
 ``analyse DIR`` (fishway measurements and pictures) and ``stability SCENE`` (growth rates of the step
 about water at rest)."""
@@ -9,9 +9,12 @@ import argparse
 import json
 import sys
 
-from fishway import nonnegative_float, positive_int, run_command
+from fishway import SceneError, check_same_geometry, positive_int, read_water, run_command
 
-from ._scene import SceneError, load_scene
+from ._checks import load_scene
+from ._fishway import analyse_run
+from ._geometry import build_particles
+from ._initial import sample_water
 from ._simulation import Simulation, SimulationError
 
 
@@ -24,7 +27,8 @@ def _probe(args) -> int:
 
     from tqdm import tqdm
 
-    from ._output import write_json
+    from fishway import write_json
+
     from ._stability import budget_lines, energy_budget, probe
 
     scene = load_scene(args.scene, args.overrides)
@@ -59,11 +63,9 @@ def main(argv: list[str] | None = None) -> int:
                           "not write there)")
     run.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its last checkpoint")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    run.add_argument("--initial-vof", metavar="CASE", help="start from an interFoam case's water (alpha >= 0.5) "
-                     "and velocity instead of the scene's water at rest (mps._initial); the case must be of "
-                     "the same pool")
-    run.add_argument("--initial-time", type=nonnegative_float, default=0.0, metavar="T",
-                     help="with --initial-vof: the case's first written time >= T s (default 0)")
+    run.add_argument("--initial-water", metavar="FILE", help="start from another solver's water and velocity "
+                     "(a file of python -m openfoam_cases water) instead of the scene's water at rest; of the "
+                     "same pool")
     plan = sub.add_parser("plan", help="print the assembled step of a scene without running it")
     plan.add_argument("scene")
     plan.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE")
@@ -82,7 +84,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "stability":
         return _stability(args)
     if args.command == "analyse":
-        from ._fishway import analyse_run
 
         def analyse() -> int:
             analyse_run(args.run_dir, log=lambda m: print(m, file=sys.stderr))
@@ -93,8 +94,6 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--resume DIR takes no scene, --set, --out or --force (the run keeps its own scene.toml)")
     if args.command == "run" and not args.resume and (not args.scene or not args.out):
         ap.error("run needs SCENE and --out DIR (or --resume DIR)")
-    if args.command == "run" and args.initial_vof is None and args.initial_time:
-        ap.error("--initial-time goes with --initial-vof")
     return run_command(lambda: _run(args), errors=(SceneError,), failures=(SimulationError,),
                        resume=f"continue from the last checkpoint with: python -m mps run --resume "
                               f"{args.resume or args.out}",
@@ -119,20 +118,17 @@ def _run(args) -> int:
     else:
         scene = load_scene(args.scene, args.overrides)
         initial = None
-        if args.initial_vof:
-            from ._geometry import build_particles
-            from ._initial import sample_water, vof_water
-
-            t0, points, velocity, dx = vof_water(args.initial_vof, args.initial_time, scene)
-            pos, vel = sample_water(scene, build_particles(scene), points, velocity, dx)
-            initial = (pos, vel, f"{len(pos)} particles from interFoam {args.initial_vof} at t = {t0:g} s "
-                                 f"({len(points)} water cells, dx = {dx:g} m)")
+        if args.initial_water:
+            water, source, origin = read_water(args.initial_water)
+            check_same_geometry(scene, source, f"--initial-water {args.initial_water}")
+            pos, vel = sample_water(scene, build_particles(scene), water.pos, water.vel, water.spacing)
+            initial = (pos, vel, f"{len(pos)} particles from {origin} ({len(water.pos)} samples, "
+                                 f"spacing {water.spacing:g} m)")
         sim = Simulation.start(scene, args.out, force=args.force, progress=not args.no_progress, log=log,
                                initial=initial)
         out = args.out
     summary = sim.run()
     if sim.scene.fishway is not None and sim.scene.run.frames and summary["status"] == "completed":
-        from ._fishway import analyse_run
 
         try:
             analyse_run(out, log=log)

@@ -7,9 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from fishway import TooLargeError, check_disk, check_memory
-
-from ._scene import Scene
+from fishway import Scene, TooLargeError, check_disk, check_memory
 
 BYTES_PER_PARTICLE = 4096
 """Peak memory per particle of a step: 2.9-4.0 KB measured at 17k-60k particles (the dam break,

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
+from ._fishway import fishway_diagnostics
 from ._geometry import inside_solid
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -75,15 +76,9 @@ def _still_tank(sim: "Simulation") -> dict[str, float]:
     }
 
 
-def _fishway(sim: "Simulation") -> dict[str, float]:
-    from ._fishway import fishway_diagnostics
-
-    return fishway_diagnostics(sim)
-
-
 SCENE_DIAGNOSTICS: dict[str, Callable[["Simulation"], dict[str, float]]] = {
     "none": lambda sim: {},
-    "fishway": _fishway,
+    "fishway": fishway_diagnostics,
     "dam_break": _dam_break,
     "still_tank": _still_tank,
 }

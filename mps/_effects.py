@@ -227,7 +227,7 @@ TURBULENCE_CLOSURES = {"smagorinsky": Turbulence, "k_epsilon": KEpsilon}
 
 def make_turbulence(scene, consts):
     """The declared closure's object; a model only the interFoam reference has is refused."""
-    from ._scene import SceneError
+    from fishway import SceneError
 
     model = scene.effects.turbulence.model
     if model not in TURBULENCE_CLOSURES:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from ._scene import Scene, SceneError
+from fishway import Scene, SceneError
 
 FLUID, WALL, DUMMY = 0, 1, 2
 

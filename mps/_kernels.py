@@ -909,7 +909,7 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, r_shell, n0_shell, out):
-    """Corrected gradient plus a first-shell repulsion (this project; README "MPS numerics"):
+    """Corrected gradient plus a first-shell repulsion (this project; docs/notes/2026-12-mps-numerics-measurements.md):
 
         <grad p>_i = C_i (1/n0) sum_{r < re} (p_j - p_i) r_ij w / r^2
                      + (d/n0_s) sum_{r < r_s} tau_ij r_ij w_s / r^2,
@@ -934,7 +934,7 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
     are not equal and opposite where tau changes, at the surface row (0.4 rho g d0 over about
     rho g d0 under it), and the force on i then depends on j's position unlike the force on j
     on i's: a circulatory stiffness, which does work on a gravity wave.  Measured on the still
-    layer's growing wave (the probe's mode, its power split by term; README "MPS numerics"):
+    layer's growing wave (the probe's mode, its power split by term; docs/notes/2026-12-mps-numerics-measurements.md):
     the shell term fed it 3.2 and the GC term 1.1 of the 3.5 per unit energy per second that
     make its growth of 1.79 1/s.  With tau_ij the still tank rests for 12 s (max 0.015 m/s,
     against 0.36 m/s by 5 s), and the pair forces between fluid particles cancel (momentum).

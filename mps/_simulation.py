@@ -13,24 +13,34 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numba
 import numpy as np
 
-from fishway import FolderLock, RunFileError, StopRequest, claim_folder, folder_tool, read_json
+from fishway import (
+    FolderLock,
+    RunDirectory,
+    RunFileError,
+    Scene,
+    StopRequest,
+    claim_folder,
+    dump_toml,
+    folder_tool,
+    read_json,
+    scene_file_tree,
+)
 
 from . import _kernels as K
 from ._budget import DT_FLOOR, check_frames, check_size, check_steps, free_fall_speed, reference_dt
+from ._checks import check_mps_scene, load_scene
+from ._constants import Constants
 from ._diagnostics import SCENE_DIAGNOSTICS, common
 from ._effects import build_effects
 from ._geometry import build_particles, inside_solid
 from ._memory import keep_freed_memory
 from ._neighbours import NeighbourList
-from ._output import RunDirectory
 from ._pressure import SolveResult, make_solver, solve_pressure
-from ._scene import Scene, dump_toml, load_scene, scene_file_tree
 from ._stages import SHELL_RADIUS
 
 
@@ -50,29 +60,6 @@ class RunInterrupted(KeyboardInterrupt):
 
 BLOW_UP_KEYS = "numerics.courant (smaller), numerics.gradient ('corrected_shell') or numerics.collision"
 """What to change when a flow blows up, as the errors say."""
-
-
-@dataclass(frozen=True)
-class Constants:
-    """Model constants of a scene (lengths in m): radii, n0 and lambda of the initial lattice."""
-
-    d0: float
-    re_nd: float
-    re_lap: float
-    n0_nd: float
-    n0_lap: float
-    lambda_lap: float
-    count0: int
-    """Neighbours within re_nd of a fully surrounded lattice particle."""
-    dim: int = 2
-
-    @classmethod
-    def of(cls, scene: Scene) -> "Constants":
-        d0 = scene.geometry.d0
-        rn, rl = scene.numerics.re_number_density, scene.numerics.re_laplacian
-        n0_nd, _, count0 = K.lattice_constants(rn)
-        n0_lap, lam, _ = K.lattice_constants(rl)
-        return cls(d0, rn * d0, rl * d0, n0_nd, n0_lap, lam * d0 * d0, count0)
 
 
 class _StageTimer:
@@ -105,6 +92,7 @@ class Simulation:
         """``initial``: (positions, velocities, where from) of the fluid particles to start from
         instead of the scene's water at rest (``mps._initial``); walls and dummies stay the scene's."""
         keep_freed_memory()  # each step's MiB of scratch is reused, not page-faulted in again
+        check_mps_scene(scene)
         check_size(scene)  # before the lattice is cut: a refusal with the estimate, not a MemoryError
         self.scene = scene
         self.consts = Constants.of(scene)

@@ -22,8 +22,9 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from fishway import Scene, SceneError
+
 from ._kernels import lattice_constants
-from ._scene import Scene, SceneError
 
 MAX_FLUID = 1200
 """Largest fluid particle count the probe takes: J is (4 N)^2 and its eigenvalues cost O((4 N)^3)."""
@@ -208,7 +209,7 @@ def energy_budget(scene: Scene, mode: int = 0, settle_steps: int = 500, progress
     that turns; one that grows without turning draws on a negative stored part instead.  Terms:
     the predict stage (gravity, viscosity, whatever the scene declares), and the pressure
     correction, for ``corrected_shell`` its GC term and its shell repulsion apart.  Measured
-    with it: README "MPS numerics" (the shell's pair pre-stress).  The probe's limits apply.
+    with it: docs/notes/2026-12-mps-numerics-measurements.md (the shell's pair pre-stress).  The probe's limits apply.
     """
     sim, x0, load, one_step = _settled(scene, settle_steps)
     nf, dt, rho = sim.n_fluid, scene.numerics.dt_max, scene.fluid.density

@@ -4,12 +4,14 @@ closed dam-break tank of a tank scene and the N-pool cascade that cross-checks t
 
 from ._build import build_case, load_fishway_scene
 from ._cascade import CascadeMesh, build_cascade_case
-from ._case import read_case_info
+from ._case import CASE_FORMAT, read_case_info
 from ._foam import FoamError, have_openfoam
 from ._mesh import CaseError, PoolMesh, split_gravity
+from ._results import water_snapshots
 from ._run import FoamInterrupted, run_case
 
 __all__ = [
+    "CASE_FORMAT",
     "CascadeMesh",
     "CaseError",
     "FoamError",
@@ -22,4 +24,5 @@ __all__ = [
     "read_case_info",
     "run_case",
     "split_gravity",
+    "water_snapshots",
 ]

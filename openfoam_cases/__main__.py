@@ -1,11 +1,12 @@
-"""python -m openfoam_cases build SCENE --dx 0.01 --out DIR   |   run DIR [--np N]   |   summary DIR"""
+"""python -m openfoam_cases build SCENE --dx 0.01 --out DIR | run DIR [--np N] | summary DIR |
+water DIR --time T --out FILE.npz"""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from fishway import positive_float, positive_int, run_command
+from fishway import nonnegative_float, positive_float, positive_int, run_command
 
 from ._build import build_case
 from ._foam import FoamError
@@ -32,6 +33,12 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("case")
     r.add_argument("--np", type=positive_int, default=1, help="MPI ranks (decomposePar, method simple)")
     r.add_argument("--no-progress", action="store_true")
+    w = sub.add_parser("water", help="write the water (alpha >= 0.5) of a time folder as the start of another "
+                                     "solver's run (python -m mps run --initial-water FILE)")
+    w.add_argument("case")
+    w.add_argument("--time", type=nonnegative_float, default=0.0, help="the first written time >= this (s)")
+    w.add_argument("--out", required=True, metavar="FILE.npz")
+    w.add_argument("--force", action="store_true", help="replace an existing FILE")
     s = sub.add_parser("summary", help="(re)write summary.json and series.csv of a finished case")
     s.add_argument("case")
     a = ap.parse_args(argv)
@@ -52,6 +59,11 @@ def _command(a) -> int:
         else:
             out = build_case(a.scene, a.dx, a.out, a.set, a.end_time)
         print(f"case written to {out} (checkMesh passed); run it with: python -m openfoam_cases run {out}")
+    elif a.cmd == "water":
+        from ._results import export_water
+
+        print(f"water written to {export_water(a.case, a.time, a.out, a.force)}; start a run from it with: "
+              f"python -m mps run SCENE --initial-water {a.out} --out DIR")
     elif a.cmd == "run":
         from ._run import run_case
 

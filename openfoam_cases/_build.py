@@ -14,8 +14,7 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
-from fishway import write_json
-from mps._scene import Scene, SceneError, dump_toml, load_scene, scene_file_tree
+from fishway import Scene, SceneError, dump_toml, load_scene, scene_file_tree, write_json
 
 from ._case import (
     CASE_FORMAT,

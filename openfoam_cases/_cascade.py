@@ -41,8 +41,7 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
-from fishway import read_json, write_json
-from mps._scene import Scene, dump_toml, scene_file_tree
+from fishway import Scene, dump_toml, read_json, scene_file_tree, write_json
 
 from ._build import write_turbulence
 from ._case import (
@@ -270,7 +269,7 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
 def summarise_cascade(case: str | Path, log=print) -> dict:
     """Each pool's mean crest discharge over the developed period, the middle pool's mean surface
     profile in pool coordinates and, when the case names its periodic case, the check against it."""
-    from mps._scene import load_scene
+    from fishway import load_scene
 
     from ._results import cumulative, read_dat, surface_points, surface_profile
 

@@ -8,7 +8,7 @@ patch, x = Lp (as in MPS); the mid-pool section is the face line nearest to MPS'
 
 The flow field: cells with alpha >= 0.5 stand for water, their centres and velocities go into the
 same time-mean grid (2 d0 cells of the scene's d0) and the same regime criterion as MPS
-(``mps._fishway.flow_measures``).  The free surface eta(x) is the top of the alpha = 0.5
+(``fishway.flow_measures``).  The free surface eta(x) is the top of the alpha = 0.5
 iso-line (stock ``surfaces``) in each 2 d0 bin, the VOF counterpart of MPS's top particle.
 """
 
@@ -17,22 +17,27 @@ from __future__ import annotations
 import math
 import warnings
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 from foamlib import FoamFieldFile
 
-from fishway import plot_text, write_csv, write_json
-from mps._fishway import (
+from fishway import (
     Snapshot,
     TimeMeanField,
     discharge_summary,
+    fishway_pictures,
     flow_measures,
+    load_scene,
     picture_times,
+    plot_text,
     regime_index,
     surface_summary,
     weir_coefficient,
+    write_csv,
+    write_json,
+    write_water,
 )
-from mps._scene import load_scene
 
 from ._build import cell_centres
 from ._case import read_case_info
@@ -113,8 +118,11 @@ def surface_profile(points: np.ndarray, bins: np.ndarray) -> np.ndarray:
     return eta
 
 
-def water_snapshots(case: Path, t_min: float):
-    """Snapshot-like states of the water cells (alpha >= 0.5) at the written times >= t_min."""
+def water_snapshots(case: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
+    """The water cells (alpha >= 0.5) of a case at its written times >= t_min: their centres and
+    velocity, one snapshot a time folder."""
+    case = Path(case)
+    dx = float(read_case_info(case)["dx"])
     centres = cell_centres(case)
     for t, d in time_dirs(case):
         if t < t_min - 1e-9:
@@ -126,7 +134,17 @@ def water_snapshots(case: Path, t_min: float):
         if u.ndim == 1:
             u = np.tile(u, (len(centres), 1))
         wet = alpha >= 0.5
-        yield t, Snapshot(t=t, pos=centres[wet], vel=u[wet, :2], n=np.ones(int(wet.sum())))
+        yield Snapshot(t=t, pos=centres[wet], vel=u[wet, :2], solver="interFoam", spacing=dx)
+
+
+def export_water(case: str | Path, time: float, out: str | Path, force: bool = False) -> Path:
+    """Write the water of the case's first written time >= ``time`` (s) as a start for another
+    solver's run (``fishway.write_water``)."""
+    case = Path(case)
+    for snap in water_snapshots(case, time):
+        return write_water(out, snap, load_scene(case / "scene.toml"), f"interFoam {case} at t = {snap.t:g} s",
+                           force=force)
+    raise FileNotFoundError(f"{case}: no time folder at or after t = {time:g} s")
 
 
 def summarise(case: str | Path, log=print) -> dict:
@@ -200,9 +218,9 @@ def summarise(case: str | Path, log=print) -> dict:
     field = TimeMeanField(fw, d0)
     wanted = picture_times(fw, t_end)
     panels = []
-    for t, snap in water_snapshots(case, ta):
+    for snap in water_snapshots(case, ta):
         field.add(snap)
-        if any(abs(t - w) < 1e-6 for w in wanted):
+        if any(abs(snap.t - w) < 1e-6 for w in wanted):
             panels.append(snap)
     if field.frames == 0:
         raise FoamError(f"{case}: no written fields in the developed period (t >= {ta:g} s)")
@@ -254,7 +272,6 @@ def summarise(case: str | Path, log=print) -> dict:
 def _pictures(case: Path, scene, summary: dict, rows: list[dict], field, panels) -> None:
     """The MPS run's pictures, made from the VOF water cells: velocity vectors at the seed's
     times, the surface profile, q(t) and the time-mean field (pictures/*.png)."""
-    from mps._pictures import fishway_pictures
 
     title = f"{plot_text(scene.name)}, interFoam dx = {summary['dx']:g} m"
     fishway_pictures(case / "pictures", scene.fishway, title, summary, rows, field, panels)

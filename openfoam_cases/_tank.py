@@ -26,9 +26,7 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
-from fishway import atomic_write, write_csv, write_json
-from mps._scene import Scene, dump_toml, scene_file_tree
-from mps._validation import RELEASE_SHIFT_T, front_error
+from fishway import RELEASE_SHIFT_T, Scene, atomic_write, dump_toml, front_error, scene_file_tree, write_csv, write_json
 
 from ._case import (
     CASE_FORMAT,

@@ -69,7 +69,7 @@ def test_every_fishway_level_is_one_its_scene_accepts():
             assert s.geometry.d0 == c.resolution
             # The weir and the fill on whole lattice rows too: the scene accepts others (the particle
             # lattice rounds them), but a level would then hold another pool, and the streaming
-            # pool's Qt moves up to 2x per centimetre of head (scenes/streaming.toml).
+            # pool's Qt moves up to 2x per centimetre of head (docs/notes/2026-12-scene-choices.md).
             fw = s.fishway
             for length in (fw.weir_height, fw.fill_depth, fw.weir_thickness, fw.pool_length):
                 rows = length / c.resolution
@@ -145,7 +145,7 @@ def test_a_case_run_on_another_scene_is_kept_aside_and_run_again(tmp_path):
 def test_an_interfoam_case_of_an_older_generator_is_stale(tmp_path, recorded, stale):
     """A finished interFoam fishway case whose case.json names an older case format (or none: 1)
     counts as stale although its scene is today's: the generator changed what interFoam computes."""
-    from mps._scene import dump_toml, load_scene, scene_file_tree
+    from fishway import dump_toml, load_scene, scene_file_tree
     from openfoam_cases._case import CASE_FORMAT
 
     case = Case("plunging", "interFoam", "scenes/plunging.toml", 0.01, 24.0, label="dx 10 mm")
@@ -167,7 +167,7 @@ def test_an_interfoam_case_is_stale_only_by_what_it_solves(tmp_path, edit, stale
     """An interFoam case whose recorded scene differs from today's in MPS's numerics alone, or in
     whether MPS runs the closure too, is still today's case; a change in what it solves (the
     water's density, or a closure it did not run) makes it stale."""
-    from mps._scene import dump_toml, load_scene, scene_file_tree
+    from fishway import dump_toml, load_scene, scene_file_tree
     from openfoam_cases._case import CASE_FORMAT
 
     case = Case("plunging", "interFoam", "scenes/plunging.toml", 0.01, 24.0, label="dx 10 mm")
@@ -183,7 +183,7 @@ def test_an_interfoam_case_is_stale_only_by_what_it_solves(tmp_path, edit, stale
 def test_sweep_runs_on_a_dask_scheduler(tmp_path):
     distributed = pytest.importorskip("distributed")
     # In-process workers: the Client/scheduler path without spawning interpreters (a real cluster's
-    # workers import this repository from PYTHONPATH, README "Accuracy versus time").
+    # workers import this repository from PYTHONPATH, docs/accuracy.md).
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster:
         res = execute([_tiny()], tmp_path, scheduler=cluster.scheduler_address, progress=False)

@@ -13,7 +13,6 @@ from hypothesis import strategies as st
 
 from compare import (
     Grid,
-    Snapshot,
     TimeMeanOnGrid,
     dips_then_peaks,
     interpolate,
@@ -22,6 +21,7 @@ from compare import (
     surface_peak,
     velocity_difference,
 )
+from fishway import Snapshot
 from openfoam_cases import have_openfoam
 
 from .test_openfoam_cases import needs_foam
@@ -102,7 +102,7 @@ def test_time_mean_and_fluctuation_on_the_grid():
     acc = TimeMeanOnGrid(grid, radius=0.03)
     for k in range(10):  # u alternates 1 +- 0.5, v = 0: mean (1, 0), RMS fluctuation 0.5
         u = np.column_stack([np.full(len(pts), 1.0 + (0.5 if k % 2 else -0.5)), np.zeros(len(pts))])
-        acc.add(Snapshot(t=0.1 * k, points=pts, velocity=u, solver="test"))
+        acc.add(Snapshot(t=0.1 * k, pos=pts, vel=u, solver="test"))
     mean = acc.mean()
     assert np.allclose(mean[np.isfinite(mean[:, 0])], [1.0, 0.0])
     fl = acc.fluctuation()
@@ -132,8 +132,7 @@ def compared(tmp_path_factory):
     if not have_openfoam():
         pytest.skip("interFoam not installed")
     from compare import compare_runs
-    from mps import Simulation
-    from mps._fishway import analyse_run
+    from mps import Simulation, analyse_run
     from openfoam_cases import build_case
     from openfoam_cases._run import run_case
 

@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pytest
 
+from fishway import STRAIN_GRADIENTS, Effects, SceneError
 from mps import EFFECTS, Simulation
 from mps import _kernels as K
 from mps._effects import TURBULENCE_CLOSURES
-from mps._scene import STRAIN_GRADIENTS, Effects, SceneError
 
 from .conftest import ROOT, scene
 

@@ -8,19 +8,21 @@ import math
 import numpy as np
 import pytest
 
-from mps import SceneError, Simulation
-from mps._fishway import (
+from fishway import (
     REGIME_THRESHOLD,
     STILL_FRACTION,
     Snapshot,
     TimeMeanField,
     analyse,
+    dump_toml,
     flow_measures,
+    scene_file_tree,
+    scene_from_tree,
     section_crossings,
     weir_coefficient,
 )
+from mps import SceneError, Simulation
 from mps._geometry import DUMMY, FLUID, WALL
-from mps._scene import dump_toml, scene_file_tree, scene_from_tree
 
 from .conftest import scene
 
@@ -43,7 +45,7 @@ def test_fishway_particle_counts_near_the_seed():
     # Seed: about 960 (plunging) and 3590 (streaming) particles.  The streaming reconstruction holds
     # the water volume within 5 % (the count is set by the fill, a whole number of lattice rows).
     # The plunging one holds 1044 (+9 %): its fill, 0.18 m, is the one at which both solvers plunge
-    # on a pool whose lengths suit the d0 ladder (scenes/plunging.toml); 0.17 m would give 984 but
+    # on a pool whose lengths suit the d0 ladder (docs/notes/2026-12-scene-choices.md); 0.17 m would give 984 but
     # is no whole number of 7.5 or 6 mm.  So 10 % there, and the 9 % is written in the scene.
     assert Simulation(scene("plunging")).n_fluid == pytest.approx(960, rel=0.10)
     assert Simulation(scene("streaming")).n_fluid == pytest.approx(3590, rel=0.05)
@@ -120,7 +122,7 @@ def _uniform_snapshots(fw, d0, u_surface, u_floor, times):
     pos = np.column_stack([X[keep], Y[keep]])
     u = u_floor + (u_surface - u_floor) * pos[:, 1] / (P + 0.05)
     vel = np.column_stack([u, np.zeros_like(u)])
-    return [Snapshot(t, pos, vel, np.full(len(pos), 10.0)) for t in times]
+    return [Snapshot(t, pos, vel, n=np.full(len(pos), 10.0)) for t in times]
 
 
 @pytest.mark.parametrize(
@@ -185,7 +187,7 @@ def test_circulation_sign_of_a_solid_body_vortex():
         f = TimeMeanField(fw, d0)
         c = np.array([0.25, 0.1])
         vel = omega * np.column_stack([-(pos[:, 1] - c[1]), pos[:, 0] - c[0]])
-        f.add(Snapshot(0.0, pos, vel, np.ones(len(pos))))
+        f.add(Snapshot(0.0, pos, vel, n=np.ones(len(pos))))
         box = ((0.1, 0.4), (0.04, 0.16))
         gamma = f.circulation(*box)
         area = 0.3 * 0.12
@@ -208,7 +210,7 @@ def test_still_layer_top_of_a_layered_pool(stirred_from, expected):
     fast = np.zeros(len(pos), bool) if stirred_from is None else pos[:, 1] >= stirred_from
     u = np.where(fast, u_crest, 0.01 * u_crest)
     f = TimeMeanField(fw, d0)
-    f.add(Snapshot(0.0, pos, np.column_stack([u, np.zeros_like(u)]), np.ones(len(pos))))
+    f.add(Snapshot(0.0, pos, np.column_stack([u, np.zeros_like(u)]), n=np.ones(len(pos))))
     xb = np.array([0.1, 0.3])
     m = flow_measures(fw, f, u_crest, xb, np.full_like(xb, fw.weir_height))
     # Rows are 2 d0 tall and the layers' edge lies on a row edge, so the top is exact to round-off.
@@ -336,7 +338,7 @@ def test_fishway_numerics_are_quieter_than_the_standard_set():
 def test_still_fishway_pool_stays_quiet_for_three_seconds():
     """The plunging scene's numerics hold a still pool for 3 s (d0 = 0.01 m): rms speed measured
     0.013 m/s with the shell's pair pre-stress, against 0.069-0.079 with the particle's own
-    pre-stress and 0.048 with the min-pressure gradient (README "MPS numerics").  The bound,
+    pre-stress and 0.048 with the min-pressure gradient (docs/notes/2026-12-mps-numerics-measurements.md).  The bound,
     0.025 m/s (half of 5 % of sqrt(g h) for h = 0.10 m), fails both of those."""
     rms, summary = _still_pool_rms("run.end_time=3.0")
     assert summary["ppe"]["failures"] == 0 and summary["diagnostics"]["nonfinite"] == 0
@@ -353,7 +355,7 @@ def test_divergence_weight_outside_its_range_names_the_key():
 def short_fishway_run(tmp_path_factory):
     """The plunging scene at d0 = 0.02 m (258 particles) for 2 s, frames written, then analysed
     the way `make plunging` does (the developed period moved to 1 s)."""
-    from mps._fishway import analyse_run
+    from mps import analyse_run
 
     out = tmp_path_factory.mktemp("fishway") / "run"
     s = scene("plunging", "geometry.d0=0.02", "run.end_time=2.0", "fishway.developed_from=1.0",

@@ -1,4 +1,4 @@
-"""An initial state from another solver's water field (mps._initial)."""
+"""An initial state from another solver's water (mps._initial, fishway.read_water)."""
 
 from __future__ import annotations
 
@@ -74,10 +74,27 @@ def test_a_run_from_an_initial_state_starts_there_and_resumes_bit_for_bit(tmp_pa
     assert np.array_equal(resumed.pos, full.pos) and np.array_equal(resumed.vel, full.vel)
 
 
-def test_cli_initial_vof_names_a_missing_case(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "mps", "run", str(SCENES / "plunging.toml"), "--initial-vof",
-                        str(tmp_path / "nope"), "--out", str(tmp_path / "run")], cwd=ROOT, capture_output=True,
+def test_cli_initial_water_names_a_missing_file(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "mps", "run", str(SCENES / "plunging.toml"), "--initial-water",
+                        str(tmp_path / "nope.npz"), "--out", str(tmp_path / "run")], cwd=ROOT, capture_output=True,
                        text=True)
-    assert r.returncode == 2 and "nope" in r.stderr and "case.json" in r.stderr
+    assert r.returncode == 2 and "nope.npz: missing" in r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_water_file_carries_the_water_and_its_scene(tmp_path):
+    """What one solver writes the other reads back, and a run of another pool refuses it."""
+    from fishway import SceneError, Snapshot, check_same_geometry, read_water, write_water
+
+    pts, vel = _water_block(0.01, 0.46, 0.15)
+    plunging = scene("plunging")
+    path = write_water(tmp_path / "w.npz", Snapshot(18.0, pts, vel, "interFoam", spacing=0.01), plunging, "a test")
+    with pytest.raises(ValueError, match="exists"):
+        write_water(path, Snapshot(18.0, pts, vel), plunging, "again")
+    water, source, origin = read_water(path)
+    assert np.array_equal(water.pos, pts) and np.array_equal(water.vel, vel) and water.t == 18.0
+    assert water.spacing == 0.01 and origin == "a test" and source == plunging
+    check_same_geometry(scene("plunging", "fishway.fill_depth=0.2"), source, "here")  # the water may differ
+    with pytest.raises(SceneError, match="fishway.slope"):
+        check_same_geometry(scene("streaming"), source, "here")

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mps._scene import Rectangle
+from fishway import Rectangle
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
 from openfoam_cases._build import RAS_MODELS, load_fishway_scene, slope_forces
 from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case, cascade_check
@@ -262,14 +262,13 @@ def test_still_pool_below_the_crest_stays_nearly_still(tmp_path):
     down-slope at 0.89 m/s rms (1.15 max) by 1 s; held, 0.0007 rms (0.009 max)."""
     from foamlib import FoamFieldFile
 
-    from openfoam_cases._results import water_snapshots
-    from openfoam_cases._run import run_case
+    from openfoam_cases import run_case, water_snapshots
 
     case = _short_case(tmp_path, "still", 1.0, 0.5, "fishway.fill_depth=0.08")
     s = run_case(case, progress=False, log=lambda *a: None)
     assert abs(s["q_crest"]) < 1e-6     # m^2/s: no water over a crest 4 cm above the surface
     assert abs(s["water_area_change"]) < 1e-5
-    *_, (t, last) = water_snapshots(case, 0.0)
+    *_, last = water_snapshots(case, 0.0)
     speed = np.hypot(*last.vel.T)
     # m/s: twice the level measured at 2-5 s; the fixedFluxPressure walls (0.034 / 0.09) fail both.
     assert np.sqrt((speed**2).mean()) < 0.01

@@ -21,9 +21,18 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fishway import TooLargeError, claim_folder, markdown_text, toml_string
+from fishway import (
+    Snapshot,
+    TooLargeError,
+    claim_folder,
+    dump_toml,
+    markdown_text,
+    scene_file_tree,
+    scene_from_tree,
+    toml_string,
+    write_water,
+)
 from mps import Simulation, SimulationError, load_scene
-from mps._scene import dump_toml, scene_file_tree, scene_from_tree
 
 from .conftest import ROOT, SCENES, scene
 
@@ -307,8 +316,8 @@ BAD_RUNS = {
     "solid_outside_the_tank": ("still_tank", ("geometry.solid=[{x=[1.0,1.1],y=[0.0,0.1]}]",), (),
                                ("geometry.solid[0]", "outside the tank")),
     "nan_override": ("dam_break", ("run.end_time=nan",), (), ("run.end_time", "finite")),
-    "initial_time_nan": ("plunging", (), ("--initial-vof", "VOF", "--initial-time", "nan"), ("finite number",)),
-    "initial_vof_of_another_pool": ("plunging", (), ("--initial-vof", "VOF"), ("another geometry", "fishway.slope")),
+    "initial_water_of_another_pool": ("plunging", (), ("--initial-water", "WATER"),
+                                      ("another geometry", "fishway.slope")),
 }
 
 
@@ -324,13 +333,10 @@ def test_bad_input_to_a_run_is_one_line(tmp_path, case):
     else:
         path = SCENES / f"{name}.toml"
     (tmp_path / "FILE").write_text("a file")
-    vof = tmp_path / "VOF"  # a case of another pool: the streaming scene's
-    vof.mkdir()
-    (vof / "case.json").write_text(json.dumps({"dx": 0.01, "end_time": 1.0, "output_interval": 0.1,
-                                               "wall_time_s": 0.0}))
-    shutil.copyfile(SCENES / "streaming.toml", vof / "scene.toml")
-    extra = [a.replace("FILE", str(tmp_path / "FILE")).replace("VOF", str(vof)) if a in ("FILE", "FILE/run", "VOF")
-             else a for a in extra]
+    water = write_water(tmp_path / "water.npz", Snapshot(18.0, np.array([[0.1, 0.1]]), np.zeros((1, 2)),
+                                                          spacing=0.01), scene("streaming"), "another pool")
+    extra = [a.replace("FILE", str(tmp_path / "FILE")).replace("WATER", str(water))
+             if a in ("FILE", "FILE/run", "WATER") else a for a in extra]
     out = [] if "--out" in extra else ["--out", str(tmp_path / "out")]
     r = _cli("mps", "run", str(path), *_sets(*sets), *out, *extra, "--no-progress", timeout=120)
     _one_line_error(r, 2, *words)

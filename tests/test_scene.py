@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
+from fishway import dump_toml, scene_from_tree, scene_to_tree
 from mps import Scene, SceneError, load_scene
-from mps._scene import dump_toml, scene_from_tree, scene_to_tree
 
 from .conftest import ROOT, SCENES, scene
 

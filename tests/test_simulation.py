@@ -159,7 +159,8 @@ _STILL_TANK_DEFECTS = {
 @pytest.mark.parametrize("gradient", _every_gradient(_STILL_TANK_DEFECTS, strict=True))
 def test_still_tank_stays_at_rest_for_two_seconds(gradient):
     """Every registered gradient on the still tank for 2 s (strict xfails: the known defects fail
-    loudly once fixed).  'corrected_shell' holds it: max 0.005 m/s at 2 s (README "MPS numerics")."""
+    loudly once fixed).  'corrected_shell' holds it: max 0.005 m/s at 2 s
+    (docs/notes/2026-12-mps-numerics-measurements.md)."""
     bound = 0.05 * math.sqrt(9.81 * 0.2)  # 5 % of sqrt(g h), as the hydrostatic test
     sim = Simulation(scene("still_tank", "run.end_time=2.0", "run.frames=false", f"numerics.gradient={gradient!r}"))
     for t in sim.output_times()[1:]:
@@ -176,7 +177,7 @@ def test_still_tank_stays_at_rest_for_five_seconds_with_the_corrected_shell_grad
     """Until 2026-12-15 a strict xfail: with each particle's own pre-stress in the shell term the
     tank's waves were anti-damped (python -m mps stability: 1.84 1/s at 7.7 rad/s) and it churned
     from 2.5 s (0.09 m/s at 3 s, 0.33 m/s by 4.5 s).  With the pair pre-stress: max 0.008 m/s at
-    5 s, 0.015 m/s at 12 s (README "MPS numerics")."""
+    5 s, 0.015 m/s at 12 s (docs/notes/2026-12-mps-numerics-measurements.md)."""
     sim, summary = _still_tank(5.0, 'numerics.gradient="corrected_shell"')
     # 5 % of sqrt(g h), as the two-second test.
     assert max(r["max_speed"] for r in sim.rows) < 0.05 * math.sqrt(9.81 * 0.2)

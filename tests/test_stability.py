@@ -80,7 +80,7 @@ def test_corrected_shell_gradient_holds_the_lattice():
 def test_short_still_layer_stays_at_rest_for_eight_seconds():
     """The probe's 0.1 m layer in time, 8 s: with the shell's pair pre-stress it stays at rest
     (measured max 0.0005 m/s), where the particle's own pre-stress let its 0.1 m wave grow at about
-    1.8 1/s (README "MPS numerics")."""
+    1.8 1/s (docs/notes/2026-12-mps-numerics-measurements.md)."""
     sim = Simulation(_layer("run.end_time=8.0", "run.output_interval=0.5", "run.frames=false"))
     summary = sim.run()
     # 5 % of sqrt(g h), the still tank's bound.

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 from pathlib import Path
 
@@ -120,7 +121,7 @@ def test_streaming_regime():
           f"{fw['quiet_speed_ratio']:.3f}, surface peak at x = {fw['surface_peak_x']:.3f} m")
     assert fw["Qt"] > 0.25  # seed: 1.48
     # Near the seed's 1.48: within a factor 2, since one particle row (1 cm) of head moves the
-    # pool's Qt by up to 2x (scenes/streaming.toml), so the reconstruction cannot pin it closer.
+    # pool's Qt by up to 2x (docs/notes/2026-12-scene-choices.md), so the reconstruction cannot pin it closer.
     assert SEED_QT_STREAMING / 2 < fw["Qt"] < 2 * SEED_QT_STREAMING
     assert fw["regime"] == "streaming"
     # Seed Fig. 5: below y = 0.4 m the water is nearly still: mean time-mean speed there under a
@@ -231,6 +232,12 @@ def test_regime_index_agrees_between_the_solvers(name):
     assert m["Qt_relative_difference"]["value"] <= m["Qt_relative_difference"]["tolerance"]  # within 10 %
 
 
-def test_plunging_velocity_fields_agree():
-    m = _comparison("plunging")["metrics"]["velocity_mean_correlation"]
-    assert m["value"] >= m["tolerance"]  # time-mean vector correlation at least 0.8 (issue 5's aim)
+def test_plunging_velocity_comparison_is_reported_as_an_aim():
+    """The time-mean velocity fields of the two solvers are compared in the report (value, aim,
+    verdict, figure) but gate nothing: MPS runs without a closure, interFoam with k-epsilon, and
+    two models differing validates neither (measured references judge them)."""
+    c = _comparison("plunging")
+    for name in ("velocity_mean_correlation", "velocity_mean_rms_over_u_crest"):
+        m = c["metrics"][name]
+        assert m["gate"] is False and math.isfinite(m["value"]) and m["tolerance"] is not None
+    assert (RESULTS / "plunging" / "pictures" / "mean_velocity.png").exists()

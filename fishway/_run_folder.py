@@ -1,23 +1,27 @@
-"""A run directory: scene, series, frames (.vtu + .pvd for ParaView), summary and checkpoint.
+"""A particle run's folder: scene, series, frames (.vtu + .pvd for ParaView), summary and
+checkpoint, and the reader of its frames.
 
-Every file is written atomically with the user's umask (``fishway``), so an interrupted run never
-leaves a half-written file; every file read back is checked and a bad one named in one line.
+Every file is written atomically with the user's umask, so an interrupted run never leaves a
+half-written file; every file read back is checked and a bad one named in one line.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
 import shutil
+import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import Iterator
 
 import meshio
 import numpy as np
 
-from fishway import (
+from ._files import (
     RunFileError,
     atomic_write,
-    folder_tool,
+    read_csv_rows,
     read_npz,
     require_finite,
     to_jsonable,
@@ -25,8 +29,8 @@ from fishway import (
     write_csv,
     write_json,
 )
-
-__all__ = ["RunDirectory", "atomic_write", "write_csv", "write_json"]
+from ._folders import folder_tool
+from ._snapshot import Snapshot
 
 
 class RunDirectory:
@@ -129,3 +133,33 @@ class RunDirectory:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
                 raise RunFileError(f"{path}: its metadata's {key} = {v!r} is not a finite number ({what})")
         return arrays, meta
+
+    def read_series(self) -> list[dict]:
+        path = self.path / self.SERIES
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no series (not a run folder?)")
+        return read_csv_rows(path, "the run's series")
+
+    def read_frames(self, t_min: float = -math.inf) -> Iterator[Snapshot]:
+        """The fluid particles of each frame at t >= t_min, in time order (every one, spray too)."""
+        pvd = self.path / self.PVD
+        if not pvd.exists():
+            raise FileNotFoundError(f"{pvd}: no frames (was the run made with run.frames = false?)")
+        try:
+            entries = sorted((float(d.get("timestep")), d.get("file"))
+                             for d in ET.parse(pvd).getroot().iter("DataSet"))
+        except (ET.ParseError, TypeError, ValueError) as e:
+            raise RunFileError(f"{pvd}: not a whole frame index ({e}); resume the run to write it again") from None
+        for t, rel in entries:
+            if t < t_min - 1e-9:
+                continue
+            path = self.path / rel
+            try:
+                m = meshio.read(path)
+                fluid = m.point_data["kind"] == 0
+                snap = Snapshot(t, m.points[fluid, :2], m.point_data["velocity"][fluid, :2], "mps",
+                                m.point_data["number_density"][fluid])
+            except Exception as e:  # meshio raises many kinds on a cut or foreign file
+                raise RunFileError(f"{path}: not a frame this run wrote ({type(e).__name__}: "
+                                   f"{str(e).splitlines()[0] if str(e) else ''})") from None
+            yield snap

@@ -8,10 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ._output import atomic_write
+from ._files import atomic_write
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -20,7 +21,8 @@ def _pyplot():
     return plt
 
 
-def _save(fig, path: Path) -> None:
+def save_png(fig, path: Path) -> None:
+    """The figure as a PNG at ``path``, written atomically."""
     import io
 
     buf = io.BytesIO()
@@ -28,7 +30,8 @@ def _save(fig, path: Path) -> None:
     atomic_write(path, buf.getvalue())
 
 
-def _weirs(ax, fw) -> None:
+def draw_weirs(ax, fw) -> None:
+    """The weirs and floors of a fishway pool (and its neighbours' across the cut) on ``ax``."""
     from matplotlib.patches import Rectangle
 
     L, tw, P, D = fw.pool_length, fw.weir_thickness, fw.weir_height, fw.drop
@@ -41,7 +44,7 @@ def _weirs(ax, fw) -> None:
 
 def velocity_panels(snapshots, fw, path: Path, title: str, arrow: float = 0.05, vmax: float = 2.0) -> None:
     """Instantaneous velocity vectors of every fluid particle, one panel per snapshot (seed Figs. 4-5)."""
-    plt = _pyplot()
+    plt = pyplot()
     n = len(snapshots)
     cols = min(n, 3)
     rows = math.ceil(n / cols)
@@ -51,7 +54,7 @@ def velocity_panels(snapshots, fw, path: Path, title: str, arrow: float = 0.05, 
     fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols * w / max(w, h) + 0.5, 4.2 * rows * h / max(w, h) + 0.6),
                              squeeze=False)
     for ax, s in zip(axes.flat, snapshots, strict=False):
-        _weirs(ax, fw)
+        draw_weirs(ax, fw)
         speed = np.hypot(s.vel[:, 0], s.vel[:, 1])
         ax.quiver(s.pos[:, 0], s.pos[:, 1], s.vel[:, 0], s.vel[:, 1], speed, cmap="viridis", angles="xy",
                   scale_units="xy", scale=1.0 / arrow, width=0.002, clim=(0, vmax))
@@ -65,17 +68,17 @@ def velocity_panels(snapshots, fw, path: Path, title: str, arrow: float = 0.05, 
     fig.suptitle(f"{title}: velocity vectors (an arrow {arrow:g} m long is 1 m/s; colour: speed 0-{vmax:g} m/s)",
                  fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def surface_profile(result: dict, fw, path: Path, title: str) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     x = np.array(result["surface_x"])
     m = np.array(result["surface_mean"], float)
     s = np.array(result["surface_std"], float)
     fig, ax = plt.subplots(figsize=(6.5, 3.2))
-    _weirs(ax, fw)
+    draw_weirs(ax, fw)
     ax.fill_between(x, m - s, m + s, color="C0", alpha=0.3, label="+- 1 std")
     ax.plot(x, m, "C0", label="time-mean eta(x)")
     ax.axhline(fw.weir_height, color="0.5", ls=":", lw=0.8)
@@ -87,12 +90,12 @@ def surface_profile(result: dict, fw, path: Path, title: str) -> None:
     ax.set_ylim(-fw.drop - 0.02, np.nanmax(m + s) + 0.03)
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def discharge(rows: list[dict], result: dict, path: Path, title: str) -> None:
-    plt = _pyplot()
+    plt = pyplot()
     t = np.array([r["t"] for r in rows])
     fig, ax = plt.subplots(figsize=(6.5, 3.2))
     ax.plot(t[1:], [r["q_crest"] for r in rows[1:]], lw=0.6, label="q, crest section (water crossing, per output)")
@@ -106,14 +109,14 @@ def discharge(rows: list[dict], result: dict, path: Path, title: str) -> None:
     ax.set_title(f"{title}: discharge per unit width, Qt = {result['Qt']:.3f}", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 
 def mean_field(field, result: dict, fw, path: Path, title: str) -> None:
     """The time-mean velocity field (a ``TimeMeanField``) with its vorticity (the eddies the
     regime checks name)."""
-    plt = _pyplot()
+    plt = pyplot()
     U, V = field.mean()
     om = field.vorticity()
     xc, yc = field.centres
@@ -126,7 +129,7 @@ def mean_field(field, result: dict, fw, path: Path, title: str) -> None:
     h = xc[1] - xc[0] if len(xc) > 1 else 1.0
     # An arrow 1.5 cells long is the 98th-percentile speed, whatever the regime's speeds.
     ax.quiver(X, Y, U, V, angles="xy", scale_units="xy", scale=(vref or 1.0) / (1.5 * h), width=0.002)
-    _weirs(ax, fw)
+    draw_weirs(ax, fw)
     ax.axvline(result["x_impact"], color="k", ls="--", lw=0.8)
     fig.colorbar(pc, ax=ax, label="vorticity (1/s), < 0 clockwise")
     ax.set_aspect("equal")
@@ -134,7 +137,7 @@ def mean_field(field, result: dict, fw, path: Path, title: str) -> None:
     ax.set_title(f"{title}: time-mean velocity ({result['regime']}, R = {result['R']:.2f}; "
                  f"arrow {1.5 * h:g} m = {vref:.2g} m/s)", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
 
 

@@ -3,7 +3,8 @@
 A scene is a tree of frozen dataclasses.  Every key of the TOML maps onto a field; unknown keys,
 wrong types and impossible values raise :class:`SceneError` with one line naming the key.
 Command-line overrides (``--set section.key=value``) are applied to the raw TOML tree before it is
-checked, so they obey exactly the same rules.
+checked, so they obey exactly the same rules.  What only one solver reads (the MPS numerics' named
+options) that solver checks against its own registries (``mps.check_mps_scene``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from fishway import RunFileError, read_text, toml_string
+from ._files import RunFileError, read_text
+from ._text import toml_string
 
 
 class SceneError(ValueError):
@@ -33,7 +35,9 @@ class Rectangle:
     """An axis-aligned box [x0, x1] x [y0, y1] in m."""
 
     x: tuple[float, float]
+    """[x0, x1] (m)."""
     y: tuple[float, float]
+    """[y0, y1] (m)."""
 
     def check(self, key: str) -> None:
         if not (self.x[1] > self.x[0]):
@@ -55,7 +59,9 @@ class Tank:
     """An open-topped rectangular tank: floor at y = 0, walls at x = 0 and x = length."""
 
     length: float
+    """Floor length between the side walls (m)."""
     height: float
+    """Wall height (m); with periodic ends, fluid above it counts as escaped through the open top."""
     side_walls: bool = True
     """False for a tank whose ends are a periodic boundary (the floor runs on through the cut)."""
 
@@ -77,12 +83,15 @@ class Geometry:
 @dataclass(frozen=True)
 class Fluid:
     density: float = 1000.0
+    """rho (kg/m^3)."""
     kinematic_viscosity: float = 1.0e-6
+    """nu (m^2/s), of [effects.viscosity] and of the closures' molecular part."""
 
 
 @dataclass(frozen=True)
 class GravityEffect:
     acceleration: tuple[float, float] = (0.0, -9.81)
+    """g (m/s^2), [g_x, g_y]."""
 
 
 @dataclass(frozen=True)
@@ -133,7 +142,7 @@ class TurbulenceEffect:
     """MPS k-epsilon only: radius (in d0) of a Shepard smoothing of the particle velocities before
     the strain rate that produces k (0: none, the raw particle velocities).  Why an option: the
     particle-scale velocity noise of MPS is seen as shear and produces k in still water (measured:
-    nu_t 4.9e-4 m^2/s after 6 s in a still pool, README "Fishway")."""
+    nu_t 4.9e-4 m^2/s after 6 s in a still pool, docs/notes/2026-12-fishway-measurements.md)."""
     strain_gradient: str | None = None
     """MPS k-epsilon only (unset: 'mps'): the velocity gradient of the strain rate that produces k
     and epsilon.  'mps': (d/n0) sum (u_j - u_i) (x) r_ij w / r^2, which falls short on a truncated
@@ -145,8 +154,8 @@ class TurbulenceEffect:
     solvers: tuple[str, ...] = ("mps", "interFoam")
     """Which solvers run the closure.  ("interFoam",): the interFoam reference only, and MPS runs
     without one, as the seed's MPS did: its particle-scale dissipation (the pressure correction's
-    shear stress, README "Fishway") then stands for the sub-particle-scale stress.  A solver left
-    out computes nothing of it (no object, no array, no kernel call)."""
+    shear stress, docs/notes/2026-12-fishway-measurements.md) then stands for the sub-particle-scale
+    stress.  A solver left out computes nothing of it (no object, no array, no kernel call)."""
     wall_production: str | None = None
     """MPS k-epsilon only (unset: 'strain'): the production of k in the wall layer (the first row).
     'strain': nu_t 2 S:S as everywhere; 'wall_function': the log law's,
@@ -160,8 +169,11 @@ class PeriodicEffect:
     (seed eqs. (16)-(17)).  A particle leaving at x = x0 + L re-enters at x0, raised by Delta."""
 
     x0: float
+    """Upstream end of the periodic span (m)."""
     length: float
+    """Periodic length L (m)."""
     drop: float = 0.0
+    """Vertical shift Delta of the translation (m): a particle leaving downstream re-enters raised by it."""
 
 
 @dataclass(frozen=True)
@@ -186,9 +198,12 @@ class Effects:
 @dataclass(frozen=True)
 class Pressure:
     solver: str = "pcg_two_level"
+    """The registered pressure solver (``mps.PRESSURE_SOLVERS``): 'pcg_two_level', 'pcg_two_level_smoothed',
+    'pcg_jacobi', 'scipy_cg', 'direct', 'amg_cg' (where pyamg is installed)."""
     rtol: float = 1.0e-6
     """Relative residual ||b - A p|| / ||b|| at which the pressure solve stops."""
     max_iterations: int = 2000
+    """Iterations of one pressure solve at most."""
     on_failure: str = "stop"
     """'stop': a solve that does not converge ends the run with an error; 'warn': it is counted
     and reported in the summary."""
@@ -200,7 +215,9 @@ class Collision:
     ``distance`` d0 that approach exchange momentum along their line with restitution e."""
 
     distance: float = 0.5
+    """Pairs closer than this (in d0) collide."""
     restitution: float = 0.2
+    """Restitution coefficient e of a collision (0: fully inelastic along the line, 1: elastic)."""
 
 
 @dataclass(frozen=True)
@@ -215,9 +232,12 @@ class Numerics:
     """'density' (seed eq. (15) alone) or 'density_and_count' (also fewer neighbours than
     surface_count_ratio of a full lattice's count within re)."""
     surface_count_ratio: float = 0.85
+    """With 'density_and_count': free surface also where fewer than this share of a full lattice's
+    neighbours lie within re."""
     courant: float = 0.1
     """alpha_dt of seed eq. (14): dt = min(alpha_dt d0 / v_max, dt_max)."""
     dt_max: float = 1.0e-3
+    """The longest time step (s)."""
     gradient: str = "min_pressure"
     """'min_pressure' (Koshizuka: p_j - min p, always repulsive), 'seed' (p_j - p_i, eq. (3)) or
     'corrected_shell' (GC-corrected p_j - p_i plus the min-pressure repulsion within 1.5 d0 only, a
@@ -226,6 +246,7 @@ class Numerics:
     """GC (Khayyer & Gotoh 2011): the gradient made exact for linear fields on truncated supports
     (always on in the 'corrected_shell' gradient)."""
     clip_negative_pressure: bool = True
+    """Negative pressures set to zero after each solve (the usual MPS practice)."""
     source: str = "density"
     """PPE source: 'density' (seed eq. (13)) or 'mixed' (velocity divergence + gamma x density)."""
     source_relaxation: float = 1.0
@@ -234,7 +255,7 @@ class Numerics:
     divergence_relaxation: float = 1.0
     """Weight of the velocity-divergence term of the 'mixed' source: the wide Laplacian (re 4.1 d0)
     and the narrow gradient/divergence (re 2.1 d0) make the projection overshoot fine-scale modes,
-    so a full weight can amplify them (measured: README "MPS numerics")."""
+    so a full weight can amplify them (measured: docs/notes/2026-12-mps-numerics-measurements.md)."""
     compressibility: float = 0.0
     """Artificial compressibility kappa (1/Pa): lap p - (rho kappa / dt^2) p = source (Ikeda et al.);
     0 is the incompressible seed form; water's true value is 4.5e-10."""
@@ -248,11 +269,14 @@ class Numerics:
 @dataclass(frozen=True)
 class Run:
     end_time: float
+    """Simulated time (s)."""
     output_interval: float
+    """Time between output rows and frames (s); the steps of each interval are made equal."""
     frames: bool = True
     """Write a .vtu frame at each output time."""
     checkpoint_wall_seconds: float = 60.0
-    """A checkpoint is written at the first output time after this much wall time."""
+    """Wall time (s) between checkpoints: one at t = 0, then at the first output time after this much
+    wall time since the last (and at a step boundary when the run is stopped by a signal)."""
 
 
 @dataclass(frozen=True)
@@ -311,7 +335,9 @@ class Fishway:
 @dataclass(frozen=True)
 class SceneInfo:
     name: str
+    """The scene's name, shown in the reports and pictures."""
     description: str = ""
+    """One line on what the scene is."""
     diagnostics: str = "none"
     """Scene-specific diagnostics written to series.csv ('none', 'dam_break', 'still_tank')."""
 
@@ -510,18 +536,7 @@ def check_scene(s: Scene) -> None:
             raise SceneError(f"numerics.collision.restitution: must be in [0, 1], got {n.collision.restitution}")
     if not 0.0 < n.neighbour_skin <= 2.0:
         raise SceneError(f"numerics.neighbour_skin: must be in (0, 2], got {n.neighbour_skin}")
-    from ._pressure import PRESSURE_SOLVERS
-    from ._stages import GRADIENTS, SOURCES
-
-    if n.source not in SOURCES:
-        raise SceneError(f"numerics.source: unknown {n.source!r} (known: {', '.join(SOURCES)})")
-    if n.gradient not in GRADIENTS:
-        raise SceneError(f"numerics.gradient: unknown {n.gradient!r} (known: {', '.join(GRADIENTS)})")
     p = n.pressure
-    if p.solver not in PRESSURE_SOLVERS:
-        raise SceneError(
-            f"numerics.pressure.solver: unknown {p.solver!r} (known: {', '.join(PRESSURE_SOLVERS)})"
-        )
     if not 0.0 < p.rtol < 1.0:
         raise SceneError(f"numerics.pressure.rtol: must be in (0, 1), got {p.rtol}")
     if p.max_iterations < 1:
@@ -534,12 +549,6 @@ def check_scene(s: Scene) -> None:
     if r.output_interval > r.end_time:
         raise SceneError(f"run.output_interval: {r.output_interval} s is longer than run.end_time {r.end_time} s")
     _positive(r.checkpoint_wall_seconds, "run.checkpoint_wall_seconds")
-    from ._diagnostics import SCENE_DIAGNOSTICS
-
-    if s.scene.diagnostics not in SCENE_DIAGNOSTICS:
-        raise SceneError(
-            f"scene.diagnostics: unknown {s.scene.diagnostics!r} (known: {', '.join(SCENE_DIAGNOSTICS)})"
-        )
     if s.scene.diagnostics == "fishway" and s.fishway is None:
         raise SceneError("scene.diagnostics: 'fishway' needs a [fishway] table")
     if s.effects.gravity is not None and not all(map(math.isfinite, s.effects.gravity.acceleration)):

@@ -1,0 +1,355 @@
+"""The pool-and-weir fishway's measures, for either solver: discharge, the regime, the surface and
+the time-mean field (seed section 3).
+
+Coordinates: the pool floor is y = 0 on 0 <= x < Lp, the flow runs in +x, the downstream weir is
+[Lp - t_w, Lp] x [0, P] and the periodic cut is the crest's downstream face x = Lp.  A section's
+discharge is counted from the net crossings of the cut (``section_crossings``).
+
+Regime index (seed eq. (18), Rajaratnam & Katopodis 1988): Qt = q / (S Lp^1.5 sqrt(g)), plunging
+below 0.25.  The regime the flow shows is decided from the time-mean velocity field, not from Qt,
+by the direction of the flow along the floor:
+    R = (mean time-mean streamwise velocity u over the floor layer y < P/4 of the pool)
+        / (time-mean streamwise velocity over the crest);
+plunging when R > 0.02: the jet from the upstream crest dives to the floor and runs downstream
+along it, the counter-clockwise pool circulation (flow in +x) by which the seed (after Clay)
+defines plunging flow; streaming otherwise: the fast flow stays at the surface and drives an eddy
+whose return current runs upstream along the floor, or leaves the lower pool still.  (A first
+criterion used the floor-layer speed, not its sign; it called a surface jet over a fast eddy
+'plunging' and a k-omega SST plunging pool 'streaming', measured; the direction tells them apart
+in every run, docs/notes/2026-12-fishway-measurements.md.)
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Iterable
+
+import numpy as np
+
+from ._scene import Scene
+from ._snapshot import Snapshot
+
+REGIME_THRESHOLD = 0.02
+"""R above which the flow is classified plunging: the floor flow runs downstream (module docstring)
+at 2 % of the crest velocity or more.  Measured, every diving jet gave R = +0.05 to +0.20 and every
+surface jet over an eddy -0.04 to -0.53; a still lower pool under a surface jet (the k-epsilon MPS
+pools: |R| < 0.01, floor speeds of a few mm/s) has no floor current to speak of, and its sign is
+noise, so it is not called plunging."""
+QT_PLUNGING_LIMIT = 0.25
+"""Rajaratnam & Katopodis (1988): plunging flow for Qt < 0.25 (seed eq. (18))."""
+STILL_FRACTION = 0.1
+"""A row of the pool is still when its mean time-mean speed is under this fraction of the crest
+velocity: the seed's "sufficiently small" (Fig. 5, below y = 0.4 m) as the quiet-pool test reads it."""
+
+HEAD_SECTION = (0.65, 0.75)
+"""The default head section, as fractions of the pool length (``Fishway.head_section``): downstream
+of the plunging nappe and of the seed's surface eddies (0.2 < x < 0.5 m of a 0.6 m pool is where
+they sit), upstream of the drawdown to the crest (2-3 heads away at the plunging pool's 6 cm)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Per output time (series.csv columns).
+
+
+def section_crossings(x: np.ndarray, passes: np.ndarray, x_s: float, length: float) -> int:
+    """Cumulative net count of particles that crossed the section x = x_s downstream:
+    sum_i floor((x_i + passes_i L - x_s) / L), up to a constant fixed at t = 0."""
+    return int(np.floor((x + passes * length - x_s) / length).sum())
+
+
+def crest_velocity(pos: np.ndarray, vel: np.ndarray, fw, d0: float) -> tuple[float, float]:
+    """Seed-style crest measurement: (mean u of the fluid particles over the crest, q estimate).
+
+    Particles in the column x in [Lp - t_w, Lp], y > P; each stands for d0 x d0 of water, so
+    q ~ sum(u d0^2) / t_w (section-mean velocity times depth).
+    """
+    L, tw, P = fw.pool_length, fw.weir_thickness, fw.weir_height
+    sel = (pos[:, 0] >= L - tw) & (pos[:, 0] < L) & (pos[:, 1] > P)
+    if not sel.any():
+        return 0.0, 0.0
+    u = vel[sel, 0]
+    return float(u.mean()), float(u.sum() * d0 * d0 / tw)
+
+
+# ---------------------------------------------------------------------------------------------
+# Developed-period analysis.
+
+
+class TimeMeanField:
+    """Time-mean velocity on a grid of cells (2 d0 square) over the developed snapshots.
+
+    U(cell) = sum of u over every particle found in the cell in every snapshot / their number;
+    ``wet`` is the fraction of snapshots in which the cell held water.
+    """
+
+    def __init__(self, fw, d0: float, cell: float | None = None):
+        self.cell = cell or 2.0 * d0
+        self.x0, self.x1 = 0.0, fw.pool_length
+        self.y0, self.y1 = -fw.drop, fw.top
+        self.nx = int(math.ceil((self.x1 - self.x0) / self.cell))
+        self.ny = int(math.ceil((self.y1 - self.y0) / self.cell))
+        self.su = np.zeros((self.nx, self.ny))
+        self.sv = np.zeros((self.nx, self.ny))
+        self.count = np.zeros((self.nx, self.ny))
+        self.wet_frames = np.zeros((self.nx, self.ny))
+        self.frames = 0
+
+    def _index(self, pos):
+        i = np.clip(((pos[:, 0] - self.x0) / self.cell).astype(int), 0, self.nx - 1)
+        j = np.clip(((pos[:, 1] - self.y0) / self.cell).astype(int), 0, self.ny - 1)
+        return i, j
+
+    def add(self, snap: Snapshot) -> None:
+        i, j = self._index(snap.pos)
+        np.add.at(self.su, (i, j), snap.vel[:, 0])
+        np.add.at(self.sv, (i, j), snap.vel[:, 1])
+        c = np.zeros_like(self.count)
+        np.add.at(c, (i, j), 1.0)
+        self.count += c
+        self.wet_frames += c > 0
+        self.frames += 1
+
+    @property
+    def centres(self) -> tuple[np.ndarray, np.ndarray]:
+        xc = self.x0 + (np.arange(self.nx) + 0.5) * self.cell
+        yc = self.y0 + (np.arange(self.ny) + 0.5) * self.cell
+        return xc, yc
+
+    def mean(self, min_wet: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+        """(U, V): time-mean velocity, NaN in cells wet in fewer than ``min_wet`` of the snapshots."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u = self.su / self.count
+            v = self.sv / self.count
+        dry = self.wet_frames < min_wet * max(self.frames, 1)
+        u[dry] = np.nan
+        v[dry] = np.nan
+        return u, v
+
+    def vorticity(self) -> np.ndarray:
+        """omega = dV/dx - dU/dy of the time-mean field by central differences (NaN next to dry
+        cells); negative is clockwise with x to the right and y up."""
+        u, v = self.mean()
+        h = self.cell
+        om = np.full_like(u, np.nan)
+        om[1:-1, 1:-1] = (v[2:, 1:-1] - v[:-2, 1:-1]) / (2 * h) - (u[1:-1, 2:] - u[1:-1, :-2]) / (2 * h)
+        return om
+
+    def circulation(self, x: tuple[float, float], y: tuple[float, float]) -> float:
+        """Gamma = sum of omega dA over the wet cells whose centres lie in the box (m^2/s)."""
+        xc, yc = self.centres
+        om = self.vorticity()
+        sel = (xc[:, None] >= x[0]) & (xc[:, None] < x[1]) & (yc[None, :] >= y[0]) & (yc[None, :] < y[1])
+        vals = om[sel]
+        vals = vals[np.isfinite(vals)]
+        return float(vals.sum() * self.cell**2)
+
+
+def surface_profile(snap: Snapshot, fw, d0: float, n0: float, bins: np.ndarray) -> np.ndarray:
+    """eta(x): in each x bin, the top of the water (highest particle centre + d0/2) among particles
+    with n >= 0.5 n0, so that detached spray does not count; NaN where a bin holds none."""
+    x, y = snap.pos[:, 0], snap.pos[:, 1]
+    keep = snap.n >= 0.5 * n0
+    k = np.digitize(x[keep], bins) - 1
+    eta = np.full(len(bins) - 1, np.nan)
+    yy = y[keep]
+    for b in range(len(bins) - 1):
+        sel = k == b
+        if sel.any():
+            eta[b] = yy[sel].max() + 0.5 * d0
+    return eta
+
+
+def flow_measures(fw, field: TimeMeanField, u_crest_mean: float, xb: np.ndarray, eta_mean: np.ndarray) -> dict:
+    """What the time-mean field and surface say, for any solver: the regime by R (module docstring),
+    the nappe impact, the eddies' circulation, the quiet lower pool and the surface peak and trough.
+
+    ``field`` holds the developed-period snapshots, ``u_crest_mean`` is the time-mean crest velocity
+    (m/s), ``eta_mean`` the time-mean surface at the bin centres ``xb``.
+    """
+    L, tw, P = fw.pool_length, fw.weir_thickness, fw.weir_height
+    U, V = field.mean()
+    speed = np.hypot(U, V)
+    xc, yc = field.centres
+    X, Y = np.meshgrid(xc, yc, indexing="ij")
+    pool = (X < L - tw) & (X > 0)
+    floor_layer = pool & (Y > 0) & (Y < 0.25 * P) & np.isfinite(speed)
+    floor_speed = float(np.percentile(speed[floor_layer], 90)) if floor_layer.any() else 0.0
+    floor_u = float(U[floor_layer].mean()) if floor_layer.any() else 0.0
+    ratio = floor_u / u_crest_mean if u_crest_mean > 0 else math.nan
+    regime = "plunging" if ratio > REGIME_THRESHOLD else "streaming"
+
+    # Nappe impact: where the time-mean flow is most strongly downward just above the floor.
+    band = pool & (Y > 0.1 * P) & (Y < 0.4 * P) & np.isfinite(V)
+    down = np.where(band, -V, -np.inf)
+    k = np.unravel_index(int(np.argmax(down)), down.shape)
+    x_impact = float(xc[k[0]])
+    impact_speed = float(down[k])
+    # Eddies: circulation of the time-mean field upstream and downstream of the impact, below the crest.
+    gamma_up = field.circulation((0.0, x_impact), (0.0, P))
+    gamma_main = field.circulation((x_impact, L - tw), (0.0, P))
+    # Quiet lower pool: mean time-mean speed below quiet_below, relative to the crest velocity.
+    quiet = None
+    if fw.quiet_below > 0:
+        low = pool & (Y > 0) & (Y < fw.quiet_below) & np.isfinite(speed)
+        quiet = float(speed[low].mean() / u_crest_mean) if low.any() and u_crest_mean > 0 else None
+    # Still layer (seed Fig. 5: "no large circulation reaching the floor"): the band-mean speed of
+    # each grid row of the pool below the crest, from the floor up; the still layer's top is the
+    # bottom of the first row at STILL_FRACTION of the crest velocity or more.
+    speed_rows = still_top = None
+    if u_crest_mean > 0:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # a row with no wet cell: NaN
+            row_mean = np.nanmean(np.where(pool, speed, np.nan), axis=0) / u_crest_mean
+        rows = np.flatnonzero((yc > 0) & (yc < P))
+        stirred = rows[row_mean[rows] >= STILL_FRACTION]
+        still_top = float(P) if stirred.size == 0 else max(0.0, float(yc[stirred[0]] - 0.5 * field.cell))
+        speed_rows = [[float(yc[j]), float(row_mean[j]) if np.isfinite(row_mean[j]) else None] for j in rows]
+    # Voids: the time-mean share of the pool below the crest that holds no water (the air pocket a
+    # 2D VOF nappe seals; a single-phase particle model has none, its nappe is ventilated).
+    below = pool & (Y > 0) & (Y < P)
+    void = float(1.0 - (field.wet_frames[below] / max(field.frames, 1)).mean()) if below.any() else 0.0
+    pool_bins = xb < L - tw
+    with np.errstate(invalid="ignore"):
+        peak = int(np.nanargmax(np.where(pool_bins, eta_mean, np.nan)))
+        trough = int(np.nanargmin(np.where(pool_bins, eta_mean, np.nan)))
+    return {
+        "regime": regime,
+        "regime_criterion": (
+            "R = mean time-mean u in the floor layer y < P/4 / time-mean crest velocity; "
+            f"plunging if R > {REGIME_THRESHOLD:g} (the floor flow runs downstream)"
+        ),
+        "floor_u_mean": floor_u,
+        "floor_speed_p90": floor_speed,
+        "floor_speed_ratio": floor_speed / u_crest_mean if u_crest_mean > 0 else math.nan,
+        "R": ratio,
+        "x_impact": x_impact,
+        "impact_downward_speed": impact_speed,
+        "circulation_upstream": gamma_up,
+        "circulation_main": gamma_main,
+        "quiet_speed_ratio": quiet,
+        "still_layer_top": still_top,
+        "still_layer_rule": f"top of the rows from the floor up whose mean speed is under {STILL_FRACTION:g} of the "
+                            "crest velocity (0: the eddy reaches the floor)",
+        "speed_by_height": speed_rows,
+        "void_fraction_below_crest": void,
+        "surface_peak_x": float(xb[peak]),
+        "surface_trough_x": float(xb[trough]),
+    }
+
+
+def discharge_summary(q_crest: float, q_mid: float, windows: list[float]) -> dict:
+    """Developed-period discharge (m^2/s): crest and mid-pool means, spread of the 1 s means."""
+    return {
+        "q_crest": q_crest,
+        "q_mid_pool": q_mid,
+        "q_spread_1s": float(np.std(windows)) if windows else None,
+        "q_windows_1s": [float(w) for w in windows],
+    }
+
+
+def regime_index(q: float, fw, g: float) -> dict:
+    """Qt = q / (S Lp^1.5 sqrt(g)) (seed eq. (18)) and the regime it indicates."""
+    qt = q / (fw.slope * fw.pool_length**1.5 * math.sqrt(g))
+    return {"Qt": qt, "Qt_plunging_limit": QT_PLUNGING_LIMIT,
+            "Qt_says": "plunging" if qt < QT_PLUNGING_LIMIT else "streaming"}
+
+
+def weir_coefficient(q: float, fw, xb: np.ndarray, eta_mean: np.ndarray, g: float) -> dict:
+    """The crest's rating: the head h over the crest (the time-mean surface over the head section
+    less the weir height, m) and the weir coefficient C = q / (sqrt(g) h^1.5), which sets q at a
+    given head whatever the solver.  For scale, ``weir_coefficient_rehbock`` is the ventilated
+    sharp-crested weir's, (2/3) sqrt(2) (0.611 + 0.08 h / P) (Rehbock's Cd; q = Cd (2/3) sqrt(2 g)
+    h^1.5): a crest whose head is about twice its length lets the nappe spring from its upstream
+    edge, closer to a thin plate than to a broad crest, (2/3)^1.5 = 0.544.  A dry or submerged
+    head section gives None.  It rates a crest fed from water nearly at rest, the plunging pool's;
+    a streaming pool's surface jet carries its velocity head over the crest, and the static head
+    then says little (the streaming scene's: C 1.97 over the surface's dip at 0.39-0.45 m)."""
+    L, P = fw.pool_length, fw.weir_height
+    xa, xb_ = fw.head_section or (HEAD_SECTION[0] * L, HEAD_SECTION[1] * L)
+    sel = (xb >= xa) & (xb <= xb_) & np.isfinite(eta_mean)
+    h = float(eta_mean[sel].mean()) - P if sel.any() else math.nan
+    ok = math.isfinite(h) and h > 0.0 and q > 0.0
+    return {
+        "head_section": [round(float(xa), 12), round(float(xb_), 12)],
+        "head_over_crest": h if math.isfinite(h) else None,
+        "weir_coefficient": q / (math.sqrt(g) * h**1.5) if ok else None,
+        "weir_coefficient_rehbock": 2.0 / 3.0 * math.sqrt(2.0) * (0.611 + 0.08 * h / P) if ok else None,
+    }
+
+
+def surface_summary(xb: np.ndarray, eta_mean: np.ndarray, eta_std: np.ndarray) -> dict:
+    return {"surface_x": xb.tolist(), "surface_mean": eta_mean.tolist(), "surface_std": eta_std.tolist()}
+
+
+def analyse(scene: Scene, rows: list[dict], snapshots: Iterable[Snapshot], n0: float) -> dict:
+    """The developed-period measurements of a fishway run (means over t >= developed_from).
+
+    ``rows`` are the series rows (dicts), ``snapshots`` the fluid states at the output times.
+    """
+    fw = scene.fishway
+    d0 = scene.geometry.d0
+    g = abs(scene.effects.gravity.acceleration[1]) if scene.effects.gravity else 9.81
+    t_dev = fw.developed_from
+    L = fw.pool_length
+    t = np.array([r["t"] for r in rows], float)
+    dev = t >= t_dev - 1e-9
+    if dev.sum() < 3:
+        raise ValueError(f"fewer than 3 output times after fishway.developed_from = {t_dev} s")
+    i0 = int(np.argmax(dev))
+    ta, tb = t[i0], t[-1]
+    crest = np.array([r["crest_crossings"] for r in rows], float)
+    mid = np.array([r["mid_crossings"] for r in rows], float)
+    q_crest = (crest[-1] - crest[i0]) * d0 * d0 / (tb - ta)
+    q_mid = (mid[-1] - mid[i0]) * d0 * d0 / (tb - ta)
+    # Spread: the standard deviation of q over 1 s windows of the developed period.
+    edges = np.arange(ta, tb + 1e-9, 1.0)
+    windows = []
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        ia, ib = int(np.argmin(np.abs(t - a))), int(np.argmin(np.abs(t - b)))
+        if ib > ia:
+            windows.append((crest[ib] - crest[ia]) * d0 * d0 / (t[ib] - t[ia]))
+    q_vel = np.array([r["q_crest_velocity"] for r in rows], float)[dev]
+    u_crest = np.array([r["u_crest"] for r in rows], float)[dev]
+
+    field = TimeMeanField(fw, d0)
+    bins = np.arange(0.0, L + 1e-9, 2 * d0)
+    profiles = []
+    for snap in snapshots:
+        if snap.t < t_dev - 1e-9:
+            continue
+        field.add(snap)
+        profiles.append(surface_profile(snap, fw, d0, n0, bins))
+    if field.frames == 0:
+        raise ValueError("no snapshots in the developed period")
+    prof = np.array(profiles)
+    with warnings.catch_warnings():  # a bin dry in every snapshot has no mean: NaN, said so
+        warnings.simplefilter("ignore", RuntimeWarning)
+        eta_mean = np.nanmean(prof, axis=0)
+        eta_std = np.nanstd(prof, axis=0)
+    xb = 0.5 * (bins[1:] + bins[:-1])
+
+    measures = flow_measures(fw, field, float(u_crest.mean()), xb, eta_mean)
+    return {
+        "developed_period_s": [float(ta), float(tb)],
+        "snapshots": field.frames,
+        **discharge_summary(q_crest, q_mid, windows),
+        "q_crest_velocity": float(q_vel.mean()),
+        "u_crest": float(u_crest.mean()),
+        **regime_index(q_crest, fw, g),
+        **weir_coefficient(q_crest, fw, xb, eta_mean, g),
+        **measures,
+        **surface_summary(xb, eta_mean, eta_std),
+        "_field": field,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# A run directory's analysis: fishway.json and pictures/.
+
+
+def picture_times(fw, end_time: float) -> list[float]:
+    if fw.picture_times:
+        return [t for t in fw.picture_times if t <= end_time + 1e-9]
+    k0 = math.ceil((fw.developed_from + 0.5) / 0.5 - 1e-9)
+    return [0.5 * k for k in range(k0, int(math.floor(end_time / 0.5 + 1e-9)) + 1)]
