@@ -11,7 +11,7 @@ from ._metrics import (
     velocity_difference,
 )
 from ._report import CompareError, compare_runs
-from ._snapshot import mps_snapshots, vof_snapshots
+from ._snapshot import mps_snapshots, read_snapshots, vof_snapshots
 
 __all__ = [
     "CompareError",
@@ -21,6 +21,7 @@ __all__ = [
     "dips_then_peaks",
     "interpolate",
     "mps_snapshots",
+    "read_snapshots",
     "relative_difference",
     "scalar_difference",
     "surface_difference",

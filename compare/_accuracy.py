@@ -96,8 +96,8 @@ def _scene_d0(path: str) -> float:
 
 
 FISHWAY_OPTIONS = ("numerics.pressure.rtol=1e-6", "numerics.pressure.rtol=1e-4", "numerics.courant=0.2")
-"""MPS options of the fishway scenes beside their defaults: the PPE tolerance they ran at until
-2026-12-14 and one between, and twice the seed's time step."""
+"""MPS options of the fishway scenes beside their defaults: two tighter PPE tolerances and twice
+the seed's time step."""
 
 
 FINE_LEVEL_RTOL = 1e-6
@@ -118,8 +118,7 @@ FISHWAY_MPS_D0 = {
 """MPS levels (m) of each fishway: the drop (0.06 / 0.04 m) must be a whole number of d0 (the scene
 refuses others) and the pool, weir, fill and crest lengths should be (they snap to the lattice;
 ``tests/test_accuracy.py`` checks it), so the two scenes have their own ladders.  The streaming
-weir of 0.54 m allows no 13.3 or 8 mm level (until 2026-12-14 the 0.44 m pool swept 20, 13.3,
-10 and 8 mm)."""
+weir of 0.54 m allows no 13.3 or 8 mm level."""
 FISHWAY_VOF_DX = {
     "plunging": (0.01, 0.005, 0.01 / 3),
     "streaming": (0.02, 0.01, 0.005),
@@ -174,7 +173,7 @@ def fishway_difference(a: dict, b: dict) -> dict:
     from ._grid import Grid, TimeMeanOnGrid
     from ._metrics import relative_difference, surface_difference, velocity_difference
     from ._report import _on_stations
-    from ._snapshot import mps_snapshots, vof_snapshots
+    from ._snapshot import read_snapshots
 
     fw = load_scene(Path(b["run"]) / "scene.toml").fishway  # as run: with the case's overrides
     xa, xb = np.asarray(a["surface_x"], float), np.asarray(b["surface_x"], float)
@@ -189,8 +188,7 @@ def fishway_difference(a: dict, b: dict) -> dict:
     means = []
     for r in (a, b):
         f = TimeMeanOnGrid(grid, 1.5 * grid.h)
-        load = mps_snapshots if r["case"]["solver"] == "mps" else vof_snapshots
-        for s in load(r["run"], fw.developed_from):
+        for s in read_snapshots(r["run"], fw.developed_from):
             f.add(s)
         means.append(f.mean())
     vel = velocity_difference(means[0], means[1], b["u_crest"])

@@ -41,7 +41,7 @@ from ._metrics import (
     surface_peak,
     velocity_difference,
 )
-from ._snapshot import mps_snapshots, vof_snapshots
+from ._snapshot import read_snapshots
 
 # Tolerances, each with its reason (the aims where it states them).
 TOL_Q = 0.10
@@ -145,7 +145,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
     wanted = picture_times(fw, min(r["t"] for r in (mps_summary, results["interFoam"])))
     wanted = wanted[:: max(1, len(wanted) // 4)][:4]
     panels: dict[str, dict[float, object]] = {"mps": {}, "interFoam": {}}
-    for name, snaps in (("mps", mps_snapshots(mps_dir, t_dev)), ("interFoam", vof_snapshots(vof_dir, t_dev))):
+    for name, snaps in (("mps", read_snapshots(mps_dir, t_dev)), ("interFoam", read_snapshots(vof_dir, t_dev))):
         for s in snaps:
             fields[name].add(s)
             for w in wanted:

@@ -6,7 +6,7 @@ import math
 from pathlib import Path
 from typing import Iterator
 
-from fishway import RunDirectory, Snapshot, load_scene
+from fishway import RunDirectory, RunFileError, Snapshot, folder_tool, load_scene
 from mps import Constants
 from openfoam_cases import water_snapshots
 
@@ -24,3 +24,14 @@ def mps_snapshots(run_dir: str | Path, t_min: float = -math.inf) -> Iterator[Sna
 def vof_snapshots(case_dir: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
     """The water cells (alpha >= 0.5) of an interFoam case at its written times >= t_min."""
     return water_snapshots(case_dir, t_min)
+
+
+def read_snapshots(folder: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
+    """The water of either solver's run folder (an MPS run or an interFoam case, told by the folder's
+    tool) at its output times >= t_min: the one reader the comparison takes both solvers' fields by."""
+    tool = folder_tool(folder)
+    if tool == "mps":
+        return mps_snapshots(folder, t_min)
+    if tool == "interFoam":
+        return vof_snapshots(folder, t_min)
+    raise RunFileError(f"{folder}: neither an MPS run folder nor an interFoam case folder")

@@ -135,9 +135,8 @@ class TurbulenceEffect:
     """MPS k-epsilon only (unset: 'wall_function'): the eddy viscosity of a fluid particle's pairs
     with wall particles (at rest).  'wall_function': the standard wall function's nu (kappa y+ / ln(E y+) - 1), y the
     distance to the wall surface (OpenFOAM's nutkWallFunction, the interFoam reference's wall
-    condition: the log-law wall stress); 'particle': the particle's own nu_t (this project's
-    closure before 2026-12-14; in the log layer ln(E y+) ~ 5-8 times the wall function's, so
-    that much more wall drag)."""
+    condition: the log-law wall stress); 'particle': the particle's own nu_t (in the log layer
+    ln(E y+) ~ 5-8 times the wall function's, so that much more wall drag)."""
     strain_filter: float = 0.0
     """MPS k-epsilon only: radius (in d0) of a Shepard smoothing of the particle velocities before
     the strain rate that produces k (0: none, the raw particle velocities).  Why an option: the

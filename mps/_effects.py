@@ -3,12 +3,16 @@
 A scene names its effects under ``[effects]``; only those are built, so an undeclared effect has no
 object, no array and no kernel call (DEVELOPERS.md: simulate only the effects a scene calls for).
 Acceleration effects act in the predict stage (seed eq. (8)); boundary effects change the
-neighbour search and move particles across a periodic cut.
+neighbour search and move particles across a periodic cut.  Every effect meets :class:`Effect`:
+the step calls its named hooks, and what an effect takes part in beyond its stage it declares
+(``needs_neighbours``, ``limits_dt``, ``has_state``, ``absorbs_viscosity``), read once when the
+step is assembled; nothing is probed for.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import math
+from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -18,11 +22,77 @@ if TYPE_CHECKING:  # pragma: no cover
     from ._simulation import Simulation
 
 
-class Gravity:
+@runtime_checkable
+class Effect(Protocol):
+    """The hooks the step calls on an effect."""
+
+    name: ClassVar[str]
+    stage: ClassVar[str]
+    """'predict' (an acceleration, seed eq. (8)) or 'boundary' (moves particles and images)."""
+    needs_neighbours: ClassVar[bool]
+    """Its acceleration reads the neighbour list (refreshed before the predict stage)."""
+    limits_dt: ClassVar[bool]
+    """Its ``dt_limit`` bounds the time step."""
+    has_state: ClassVar[bool]
+    """It carries per-particle arrays: ``state`` / ``load_state`` (checkpoints), ``frame_fields`` (frames)."""
+    absorbs_viscosity: ClassVar[bool]
+    """``fold_viscosity`` sums the molecular viscosity into its own stress sweep."""
+
+    def describe(self) -> str: ...
+
+    def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None: ...
+
+    def wrap(self, pos: np.ndarray, n_fluid: int, passes: np.ndarray) -> np.ndarray | None: ...
+
+    def dt_limit(self) -> float: ...
+
+    def state(self) -> dict: ...
+
+    def load_state(self, arrays: dict) -> None: ...
+
+    def frame_fields(self) -> dict: ...
+
+    def fold_viscosity(self, nu: float) -> None: ...
+
+
+class BaseEffect:
+    """Every hook of :class:`Effect` with the answer of an effect that takes no part in it."""
+
+    stage: ClassVar[str] = "predict"
+    needs_neighbours: ClassVar[bool] = False
+    limits_dt: ClassVar[bool] = False
+    has_state: ClassVar[bool] = False
+    absorbs_viscosity: ClassVar[bool] = False
+
+    def describe(self) -> str:
+        return self.name
+
+    def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
+        raise NotImplementedError(f"{self.name} is not an acceleration")
+
+    def wrap(self, pos: np.ndarray, n_fluid: int, passes: np.ndarray) -> np.ndarray | None:
+        return None
+
+    def dt_limit(self) -> float:
+        return math.inf
+
+    def state(self) -> dict:
+        return {}
+
+    def load_state(self, arrays: dict) -> None:
+        pass
+
+    def frame_fields(self) -> dict:
+        return {}
+
+    def fold_viscosity(self, nu: float) -> None:
+        raise NotImplementedError(f"{self.name} has no stress sweep to take the viscosity into")
+
+
+class Gravity(BaseEffect):
     """F = g on every fluid particle (seed eq. (8))."""
 
     name = "gravity"
-    stage = "predict"
 
     def __init__(self, scene, consts):
         self.g = np.array(scene.effects.gravity.acceleration, float)
@@ -34,11 +104,10 @@ class Gravity:
         acc += self.g
 
 
-class Viscosity:
+class Viscosity(BaseEffect):
     """nu <lap u> (seed eqs. (6)-(7)), re of the Laplacian, neighbours fluid and wall (u_wall = 0)."""
 
     name = "viscosity"
-    stage = "predict"
     needs_neighbours = True
 
     def __init__(self, scene, consts):
@@ -56,13 +125,15 @@ class Viscosity:
         )
 
 
-class _EddyStress:
+class _EddyStress(BaseEffect):
     """What both MPS closures share: div((nu + nu_t) grad u) in one sweep
     (``K.eddy_viscous_acceleration``).  Where the scene declares viscosity too, the Simulation
     folds its molecular nu into that sweep (``fold_viscosity``) instead of running the viscosity
     kernel as well: the same sum, one neighbour loop fewer per step."""
 
     molecular_nu = 0.0
+    absorbs_viscosity = True
+    needs_neighbours = True
 
     def fold_viscosity(self, nu: float) -> None:
         self.molecular_nu = float(nu)
@@ -77,8 +148,6 @@ class Turbulence(_EddyStress):
     div(nu_t grad u) with the Laplacian model (re of the Laplacian)."""
 
     name = "turbulence"
-    stage = "predict"
-    needs_neighbours = True
 
     def __init__(self, scene, consts):
         self.cs = scene.effects.turbulence.smagorinsky
@@ -115,8 +184,8 @@ class KEpsilon(_EddyStress):
     neighbour sweep (``K.k_epsilon_advance``)."""
 
     name = "turbulence"
-    stage = "predict"
-    needs_neighbours = True
+    limits_dt = True
+    has_state = True
     C_MU, C1, C2, SIGMA_K, SIGMA_EPS, KAPPA = 0.09, 1.44, 1.92, 1.0, 1.3, 0.41
     """The standard constants (OpenFOAM's kEpsilon defaults; kappa of its wall functions)."""
     K_INITIAL, EPS_INITIAL = 1.0e-4, 1.6e-5
@@ -238,7 +307,7 @@ def make_turbulence(scene, consts):
     return TURBULENCE_CLOSURES[model](scene, consts)
 
 
-class Periodic:
+class Periodic(BaseEffect):
     """Periodic boundary in x with translation xi = (L, -Delta) (seed eqs. (16)-(17), Fig. 1)."""
 
     name = "periodic"

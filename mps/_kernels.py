@@ -930,14 +930,10 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
     (about 0.4 rho g d0 on a still surface, whose particles sit d0/2 under it; zero in a jet whose
     neighbours are all at zero pressure).
 
-    Why the pair pre-stress (2026-12-15, later): with each particle's own tau_i the pair forces
-    are not equal and opposite where tau changes, at the surface row (0.4 rho g d0 over about
-    rho g d0 under it), and the force on i then depends on j's position unlike the force on j
-    on i's: a circulatory stiffness, which does work on a gravity wave.  Measured on the still
-    layer's growing wave (the probe's mode, its power split by term; docs/notes/2026-12-mps-numerics-measurements.md):
-    the shell term fed it 3.2 and the GC term 1.1 of the 3.5 per unit energy per second that
-    make its growth of 1.79 1/s.  With tau_ij the still tank rests for 12 s (max 0.015 m/s,
-    against 0.36 m/s by 5 s), and the pair forces between fluid particles cancel (momentum).
+    Why the pair pre-stress: with each particle's own tau_i the pair forces are not equal and
+    opposite where tau changes (the surface row), a circulatory stiffness that does work on a
+    gravity wave; with tau_ij the pair forces between fluid particles cancel (momentum).
+    Measured: docs/notes/2026-12-docstring-measurements.md.
 
     Two passes over the pairs: the first takes p_hat_i and the interpolated pressure (so tau_i),
     the GC sums and the shell's sums per unit pre-stress; the second adds sum tau_j v_ij over the

@@ -5,13 +5,9 @@ slots, the Verlet list's slots).  glibc by default maps blocks that large afresh
 top of the heap once it is free, so the next step page-faults the same memory in again; in this
 project's virtual machines that cost about 15 % of a streaming step (``make bench``).
 
-With mmap off (``M_MMAP_MAX`` 0) every block comes from the heap, so no mmap threshold is set.
-Raising the threshold to glibc's largest (32 MiB) instead, as until 2026-12-19, still mapped the
-larger blocks afresh: at 112k PPE rows the assembly's row slots and matrix data (58 and 41 MB),
-23 000-25 000 minor faults a step.  With mmap off: measured on the dam break at 112k rows
-(20 steps, three processes of each alternating, 2026-12-19), 420 faults a step, the assembly
-99-100 against 134-141 ms and the step 523-541 against 568-598 ms; at 640 rows no change.  glibc
-still maps memory where the heap cannot grow (other threads' arenas, a failed brk).
+With mmap off (``M_MMAP_MAX`` 0) every block comes from the heap, so no mmap threshold is set;
+glibc still maps memory where the heap cannot grow (other threads' arenas, a failed brk).
+Measured: docs/notes/2026-12-docstring-measurements.md.
 """
 
 from __future__ import annotations

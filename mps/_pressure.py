@@ -82,15 +82,8 @@ class ReusedSetup(Solver):
     above the mean of the first ``baseline`` solves after the set-up by more than ``growth`` of it
     plus one iteration.
 
-    Why the growth rule (2026-12-15; until then: more than double the first solve's count plus 4):
-    the matrix drifts as the water loads up, and a stale coarse matrix pays for it.  On the dam
-    break at 112k rows the two-level CG goes from 21 iterations a solve after a set-up to 31-34
-    fifteen steps later, and stayed there until ``max_age``; a jittered lattice compressed by 2 %
-    does the same to a stale set-up (``test_reused_setup_is_renewed_once_the_iterations_grow``:
-    31 against 22 fresh).  With the rule, over the bench's 20 steps at 112k: 21.9 iterations a solve
-    instead of 25.1, for one set-up more (about 42 ms, nine iterations' worth).  Smaller systems
-    barely notice: the a/40 dam break 213 -> 237 set-ups in 4 600 solves (19.2 -> 18.8 iterations),
-    the plunging pool over 4 s 257 -> 268 in 5 900 (9.0 iterations either way).
+    Why the growth rule: the matrix drifts as the water loads up, and a stale coarse matrix pays
+    for it in iterations (measured: docs/notes/2026-12-docstring-measurements.md).
     """
 
     max_age = 25

@@ -121,14 +121,14 @@ class Simulation:
         self.effects = build_effects(scene, self.consts)
         self.accelerations = [e for e in self.effects if e.stage == "predict"]
         viscosity = next((e for e in self.accelerations if e.name == "viscosity"), None)
-        closure = next((e for e in self.accelerations if hasattr(e, "fold_viscosity")), None)
+        closure = next((e for e in self.accelerations if e.absorbs_viscosity), None)
         if viscosity is not None and closure is not None:
             closure.fold_viscosity(viscosity.nu)  # one stress sweep for nu + nu_t
             self.accelerations.remove(viscosity)
         self.boundaries = [e for e in self.effects if e.stage == "boundary"]
-        self._accelerations_need_neighbours = any(getattr(e, "needs_neighbours", False) for e in self.accelerations)
-        self._dt_limited = [e for e in self.effects if hasattr(e, "dt_limit")]
-        self._stateful = [e for e in self.effects if hasattr(e, "state")]
+        self._accelerations_need_neighbours = any(e.needs_neighbours for e in self.accelerations)
+        self._dt_limited = [e for e in self.effects if e.limits_dt]
+        self._stateful = [e for e in self.effects if e.has_state]
         self.step_dt = 0.0
         """The dt of the step being taken (effects with a state of their own advance by it)."""
         periodic = next((e for e in self.boundaries if e.name == "periodic"), None)

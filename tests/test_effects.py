@@ -475,3 +475,30 @@ def test_k_epsilon_open_channel_without_the_gradient_correction_follows_the_log_
         numerics = tomllib.load(fh)["numerics"]
     numerics.update(gradient="min_pressure", gradient_correction=False)
     assert _channel_friction_ratio(numerics, (5.0, 10.0), None) == pytest.approx(1.0, abs=0.15)
+
+
+def _effect_classes():
+    from mps._effects import EFFECTS, TURBULENCE_CLOSURES
+
+    classes = [c for c in EFFECTS.values() if isinstance(c, type)] + list(TURBULENCE_CLOSURES.values())
+    return sorted(set(classes), key=lambda c: c.__name__)
+
+
+@pytest.mark.parametrize("cls", _effect_classes(), ids=lambda c: c.__name__)
+def test_every_effect_meets_the_protocol_and_declares_what_it_does(cls):
+    """Each registered effect has every hook of ``Effect``, and a capability flag is set exactly
+    where the effect implements that hook itself (the step reads the flags, never probes)."""
+    from mps._effects import BaseEffect, Effect
+
+    assert issubclass(cls, BaseEffect) and isinstance(cls.__new__(cls), Effect)
+
+    def own(hook: str) -> bool:
+        return getattr(cls, hook) is not getattr(BaseEffect, hook)
+
+    assert cls.stage in ("predict", "boundary")
+    assert own("accelerate") == (cls.stage == "predict")
+    assert own("wrap") == (cls.stage == "boundary")
+    assert own("dt_limit") == cls.limits_dt
+    assert own("state") == own("load_state") == cls.has_state
+    assert own("fold_viscosity") == cls.absorbs_viscosity
+    assert own("describe")
