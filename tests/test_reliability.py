@@ -395,6 +395,11 @@ def test_interfoam_build_of_bad_numbers_is_one_line(tmp_path, args, words):
     assert not (tmp_path / "c").exists()
 
 
+def test_water_export_of_a_bad_time_is_one_line(tmp_path):
+    r = _cli("openfoam_cases", "water", str(tmp_path), "--time", "nan", "--out", str(tmp_path / "w.npz"))
+    _one_line_error(r, 2, "--time", "finite")
+
+
 def test_bad_make_variable_is_one_line(tmp_path):
     r = _cli("compare.pipeline", str(SCENES / "plunging.toml"), "--out", str(tmp_path / "r"),
              env={"FISHWAY_VOF_DX": "abc"})
