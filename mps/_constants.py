@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from fishway import Scene
 
-from . import _kernels as K
+from . import kernels as K
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _kernels as K
+from . import kernels as K
 
 if TYPE_CHECKING:  # pragma: no cover
     from ._simulation import Simulation

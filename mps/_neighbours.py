@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels as K
+from . import kernels as K
 
 
 class NeighbourList:

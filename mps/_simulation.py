@@ -31,7 +31,7 @@ from fishway import (
     scene_file_tree,
 )
 
-from . import _kernels as K
+from . import kernels as K
 from ._budget import DT_FLOOR, check_frames, check_size, check_steps, free_fall_speed, reference_dt
 from ._checks import check_mps_scene, load_scene
 from ._constants import Constants

@@ -24,7 +24,7 @@ import numpy as np
 
 from fishway import Scene, SceneError
 
-from ._kernels import lattice_constants
+from .kernels import lattice_constants
 
 MAX_FLUID = 1200
 """Largest fluid particle count the probe takes: J is (4 N)^2 and its eigenvalues cost O((4 N)^3)."""

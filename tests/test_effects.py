@@ -9,7 +9,7 @@ import pytest
 
 from fishway import STRAIN_GRADIENTS, Effects, SceneError
 from mps import EFFECTS, Simulation
-from mps import _kernels as K
+from mps import kernels as K
 from mps._effects import TURBULENCE_CLOSURES
 
 from .conftest import ROOT, scene

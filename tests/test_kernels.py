@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mps import _kernels as K
+from mps import kernels as K
 from mps._neighbours import NeighbourList
 
 

@@ -26,8 +26,9 @@ ALLOWED = {
 def _modules() -> dict[str, Path]:
     out = {}
     for pkg in ALLOWED:
-        for path in sorted((ROOT / pkg).glob("*.py")):
-            name = pkg if path.stem == "__init__" else f"{pkg}.{path.stem}"
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
             out[name] = path
     return out
 
@@ -51,6 +52,8 @@ def imports_of(name: str) -> list[tuple[str, int]]:
     tree = ast.parse(path.read_text())
     parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
     package = name if path.stem == "__init__" else name.rsplit(".", 1)[0]
+    if not package:
+        package = name
     out = []
     for node in ast.walk(tree):
         if _typing_only(node, parents):
@@ -60,7 +63,8 @@ def imports_of(name: str) -> list[tuple[str, int]]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join([package] * 1 + ([base] if base else []))
+                up = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                base = ".".join(up + ([base] if base else []))
             for a in node.names:
                 sub = f"{base}.{a.name}"
                 out.append((sub if sub in MODULES else base, node.lineno))

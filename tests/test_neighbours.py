@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mps import _kernels as K
+from mps import kernels as K
 from mps._neighbours import NeighbourList
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mps import PRESSURE_SOLVERS
-from mps import _kernels as K
+from mps import kernels as K
 from mps._neighbours import NeighbourList
 from mps._pressure import ReusedSetup, make_solver, solve_pressure
 

@@ -1,0 +1,174 @@
+"""Neighbour search: cell lists, the Verlet list with a skin and periodic images, its sub-list of a shorter radius."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True)
+def _cell_of(x, y, xmin, ymin, inv_cell, nx, ny):
+    cx = int(np.floor((x - xmin) * inv_cell))
+    cy = int(np.floor((y - ymin) * inv_cell))
+    # Clamping is 1-Lipschitz in cell units, so pairs within one cell width stay in adjacent cells.
+    cx = min(max(cx, 0), nx - 1)
+    cy = min(max(cy, 0), ny - 1)
+    return cx, cy
+
+
+@njit(cache=True)
+def build_cells(entry_pos, xmin, ymin, cell, nx, ny):
+    """Counting sort of entries (particles and their periodic images) into square cells."""
+    m = entry_pos.shape[0]
+    inv_cell = 1.0 / cell
+    cell_id = np.empty(m, np.int64)
+    counts = np.zeros(nx * ny + 1, np.int64)
+    for e in range(m):
+        cx, cy = _cell_of(entry_pos[e, 0], entry_pos[e, 1], xmin, ymin, inv_cell, nx, ny)
+        c = cy * nx + cx
+        cell_id[e] = c
+        counts[c + 1] += 1
+    cell_start = np.cumsum(counts)
+    fill = cell_start[:-1].copy()
+    order = np.empty(m, np.int64)
+    for e in range(m):
+        c = cell_id[e]
+        order[fill[c]] = e
+        fill[c] += 1
+    return cell_start, order
+
+
+@njit(cache=True, parallel=True)
+def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order, xmin, ymin, cell, nx, ny, rc,
+                capacity):
+    """Neighbours within rc of each row particle i < n_rows: CSR (start, nbr, img).
+
+    The cells are rc / 2 wide (a 5 x 5 stencil holds every pair within rc: 6.25 rc^2 of candidates
+    instead of 9 rc^2 with rc-wide cells), and the entries are copied in cell order first, so each
+    cell's candidates are read contiguously.  One pass writes each row into ``capacity`` slots of
+    its own, then the rows are packed.  If a row needs more slots, ``start[-1]`` is -1 and the
+    caller retries with a larger capacity."""
+    m = order.shape[0]
+    sx = np.empty(m)
+    sy = np.empty(m)
+    sidx = np.empty(m, np.int32)
+    simg = np.empty(m, np.int8)
+    for s in prange(m):
+        e = order[s]
+        sx[s] = entry_pos[e, 0]
+        sy[s] = entry_pos[e, 1]
+        sidx[s] = entry_idx[e]
+        simg[s] = entry_img[e]
+    inv_cell = 1.0 / cell
+    rc2 = rc * rc
+    width = capacity + 1  # a row's slots and one scratch slot (branch-free writes, below)
+    slot_nbr = np.empty(n_rows * width, np.int32)
+    slot_img = np.empty(n_rows * width, np.int8)
+    counts = np.zeros(n_rows + 1, np.int64)
+    overflow = 0
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        cx, cy = _cell_of(xi, yi, xmin, ymin, inv_cell, nx, ny)
+        base = i * width
+        c = 0
+        for gy in range(max(cy - 2, 0), min(cy + 3, ny)):
+            row = gy * nx
+            for s in range(cell_start[row + max(cx - 2, 0)], cell_start[row + min(cx + 3, nx)]):
+                # Branch-free: half the stencil's candidates are pairs, in no predictable order, so
+                # each is written to the next slot (the scratch one once the row is full), which
+                # only advances for a pair.
+                dx = sx[s] - xi
+                dy = sy[s] - yi
+                j = sidx[s]
+                q = base + min(c, capacity)
+                slot_nbr[q] = j
+                slot_img[q] = simg[s]
+                c += 1 if (dx * dx + dy * dy < rc2) & ((j != i) | (simg[s] != 0)) else 0
+        if c > capacity:
+            overflow += 1
+        counts[i + 1] = c
+    start = np.cumsum(counts)
+    if overflow > 0:
+        start[-1] = -1
+        return start, slot_nbr[:0], slot_img[:0]
+    nbr = np.empty(start[-1], np.int32)
+    img = np.empty(start[-1], np.int8)
+    for i in prange(n_rows):
+        base = i * width
+        q = start[i]
+        for c in range(start[i + 1] - start[i]):
+            nbr[q + c] = slot_nbr[base + c]
+            img[q + c] = slot_img[base + c]
+    return start, nbr, img
+
+
+@njit(cache=True, parallel=True)
+def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
+    """The entries of a Verlet list within rc_near of their row particle, as a CSR list of their own
+    (same order): loops with the short radius (number density, gradient, collision) then skip the
+    pairs that only the Laplacian's longer radius needs."""
+    rc2 = rc_near * rc_near
+    counts = np.zeros(n_rows + 1, np.int64)
+    for i in prange(n_rows):
+        c = 0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
+            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            c += 1 if dx * dx + dy * dy < rc2 else 0  # a select, not a branch
+        counts[i + 1] = c
+    near_start = np.cumsum(counts)
+    near_nbr = np.empty(near_start[-1], np.int32)
+    near_img = np.empty(near_start[-1], np.int8)
+    for i in prange(n_rows):
+        q = near_start[i]
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
+            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            if dx * dx + dy * dy < rc2:
+                near_nbr[q] = j
+                near_img[q] = img[k]
+                q += 1
+    return near_start, near_nbr, near_img
+
+
+@njit(cache=True, parallel=True)
+def shift_pair_images(start, nbr, img, n_rows, sigma):
+    """Keep a Verlet list valid across a periodic wrap: particle j moved by sigma_j xi
+    (sigma in {-1, 0, 1}), so a pair's image multiple m (img 0, 1, 2: 0, +1, -1) becomes
+    m + sigma_i - sigma_j and r_j + m xi - r_i is unchanged.  Returns how many pairs would need
+    a multiple outside {-1, 0, 1} (then the list must be rebuilt)."""
+    bad = 0
+    for i in prange(n_rows):
+        si = sigma[i]
+        for k in range(start[i], start[i + 1]):
+            sj = sigma[nbr[k]]
+            if si == sj:
+                continue
+            c = img[k]
+            m = 0 if c == 0 else (1 if c == 1 else -1)
+            m += si - sj
+            if m == 0:
+                img[k] = 0
+            elif m == 1:
+                img[k] = 1
+            elif m == -1:
+                img[k] = 2
+            else:
+                bad += 1
+    return bad
+
+
+@njit(cache=True)
+def max_displacement(pos, ref, n):
+    """Largest |pos - ref| over the first n particles (the moving ones)."""
+    m = 0.0
+    for i in range(n):
+        dx = pos[i, 0] - ref[i, 0]
+        dy = pos[i, 1] - ref[i, 1]
+        d = dx * dx + dy * dy
+        if d > m:
+            m = d
+    return np.sqrt(m)

@@ -1,0 +1,51 @@
+"""The Laplacian model (seed eqs. (6)-(7)): the laminar viscous acceleration and the Laplacian of a scalar."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .weights import _PAIR_SUMS, weight, weight_r2
+
+
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
+def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, acc):
+    """Seed eq. (6): nu <lap u>_i = (2 d nu / (n0 lambda)) sum (u_j - u_i) w, added to acc.
+
+    ``coeff`` = 2 d nu / (n0 lambda) with n0, lambda of the Laplacian radius.  Neighbours are fluid
+    and wall particles (wall velocity zero: approximate no-slip); dummies hold no velocity.
+    Branch-free over the pairs (``weight_r2``).
+    """
+    for i in prange(n_fluid):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        ui = vel[i, 0]
+        vi = vel[i, 1]
+        ax = 0.0
+        ay = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            w = weight_r2(dx * dx + dy * dy, re) * (1.0 if j < n_solve else 0.0)  # dummies: none
+            ax += (vel[j, 0] - ui) * w
+            ay += (vel[j, 1] - vi) * w
+        acc[i, 0] += coeff * ax
+        acc[i, 1] += coeff * ay
+
+
+@njit(cache=True, parallel=True)
+def scalar_laplacian(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coeff, out):
+    """<lap phi>_i = (2d/(lambda n0)) sum (phi_j - phi_i) w over fluid and wall neighbours."""
+    for i in prange(n_rows):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = nbr[k]
+            if j >= n_solve:
+                continue
+            dx = pos[j, 0] + images[img[k], 0] - xi
+            dy = pos[j, 1] + images[img[k], 1] - yi
+            s += (phi[j] - phi[i]) * weight(np.sqrt(dx * dx + dy * dy), re)
+        out[i] = coeff * s

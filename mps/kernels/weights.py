@@ -1,0 +1,55 @@
+"""The MPS weight function and the constants of the initial lattice (seed eq. (4))."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# A floor on pair distance: two coincident particles must not give an infinite weight.
+_R_FLOOR = 1.0e-9
+
+
+# Reassociation only (no approximate maths, NaN and infinity kept): it lets LLVM vectorise the
+# sums over a row's pairs (AVX gathers), 1.25x on the number-density sweep at the streaming size;
+# the sums then differ from the sequential order by round-off.  Not for the matrix products: their
+# rows (~28 entries) are too short, and vectorised they are 1.4x slower.
+_PAIR_SUMS = {"reassoc"}
+
+
+@njit(cache=True, inline="always")
+def weight(r, re):
+    """Seed eq. (4): w(r) = re/r - 1 for r < re, else 0, written max(re/r - 1, 0) (the same
+    number, without a branch)."""
+    return max(re / max(r, _R_FLOOR * re) - 1.0, 0.0)
+
+
+@njit(cache=True, inline="always")
+def weight_r2(r2, re):
+    """``weight`` from the squared distance r2, with no branch at all.
+
+    The pair loops run over a Verlet list with a skin, where about a quarter of the pairs lie
+    beyond re in no predictable order: a branch on r2 < re^2 is mispredicted so often that
+    computing the weight of every pair (0 beyond re) is 1.4x faster (measured on the streaming
+    pool's neighbour sweeps)."""
+    return max(re / np.sqrt(max(r2, (_R_FLOOR * re) ** 2)) - 1.0, 0.0)
+
+
+@njit(cache=True)
+def lattice_constants(re):
+    """n0 = sum w, lambda = sum w r^2 / sum w and the neighbour count within re, over a fully
+    surrounded particle of the square lattice of unit spacing (re in d0; lambda in d0^2)."""
+    m = int(np.ceil(re)) + 1
+    sw = 0.0
+    swr2 = 0.0
+    count = 0
+    for a in range(-m, m + 1):
+        for c in range(-m, m + 1):
+            if a == 0 and c == 0:
+                continue
+            r = np.sqrt(float(a * a + c * c))
+            w = weight(r, re)
+            sw += w
+            swr2 += w * r * r
+            if r < re:
+                count += 1
+    return sw, swr2 / sw, count
