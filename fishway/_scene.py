@@ -515,8 +515,6 @@ def check_scene(s: Scene) -> None:
         raise SceneError(f"numerics.re_laplacian: must be > 1 (re > d0), got {n.re_laplacian}")
     if not 0.0 < n.beta < 1.0:
         raise SceneError(f"numerics.beta: must be in (0, 1), got {n.beta}")
-    if n.surface not in ("density", "density_and_count"):
-        raise SceneError(f"numerics.surface: must be 'density' or 'density_and_count', got {n.surface!r}")
     if not 0.0 < n.surface_count_ratio < 1.0:
         raise SceneError(f"numerics.surface_count_ratio: must be in (0, 1), got {n.surface_count_ratio}")
     if not 0.0 < n.courant <= 1.0:

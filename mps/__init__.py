@@ -9,13 +9,14 @@ from ._effects import EFFECTS
 from ._fishway import analyse_run
 from ._pressure import PRESSURE_SOLVERS
 from ._simulation import RunInterrupted, Simulation, SimulationError
-from ._stages import GRADIENTS, SOURCES
+from ._stages import GRADIENTS, SOURCES, SURFACES
 
 __all__ = [
     "EFFECTS",
     "GRADIENTS",
     "PRESSURE_SOLVERS",
     "SOURCES",
+    "SURFACES",
     "Constants",
     "RunInterrupted",
     "Scene",

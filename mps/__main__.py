@@ -94,9 +94,9 @@ def main(argv: list[str] | None = None) -> int:
         ap.error("--resume DIR takes no scene, --set, --out or --force (the run keeps its own scene.toml)")
     if args.command == "run" and not args.resume and (not args.scene or not args.out):
         ap.error("run needs SCENE and --out DIR (or --resume DIR)")
+    folder = (args.resume or args.out) if args.command == "run" else None
     return run_command(lambda: _run(args), errors=(SceneError,), failures=(SimulationError,),
-                       resume=f"continue from the last checkpoint with: python -m mps run --resume "
-                              f"{args.resume or args.out}",
+                       resume=f"continue from the last checkpoint with: python -m mps run --resume {folder}",
                        failure_note="outputs so far and the last checkpoint are in the run folder")
 
 

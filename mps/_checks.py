@@ -10,13 +10,14 @@ from fishway import load_scene as load_any_scene
 
 from ._diagnostics import SCENE_DIAGNOSTICS
 from ._pressure import PRESSURE_SOLVERS
-from ._stages import GRADIENTS, SOURCES
+from ._stages import GRADIENTS, SOURCES, SURFACES
 
 
 def check_mps_scene(scene: Scene) -> None:
     """A SceneError naming the key and the registered names for an option MPS does not have."""
     n = scene.numerics
     for key, value, registry in (("numerics.source", n.source, SOURCES),
+                                 ("numerics.surface", n.surface, SURFACES),
                                  ("numerics.gradient", n.gradient, GRADIENTS),
                                  ("numerics.pressure.solver", n.pressure.solver, PRESSURE_SOLVERS),
                                  ("scene.diagnostics", scene.scene.diagnostics, SCENE_DIAGNOSTICS)):

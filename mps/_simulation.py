@@ -41,7 +41,7 @@ from ._geometry import build_particles, inside_solid
 from ._memory import keep_freed_memory
 from ._neighbours import NeighbourList
 from ._pressure import SolveResult, make_solver, solve_pressure
-from ._stages import SHELL_RADIUS
+from ._stages import GRADIENTS, SOURCES, SURFACES
 
 
 class SimulationError(RuntimeError):
@@ -144,13 +144,12 @@ class Simulation:
         if periodic is not None:
             self.neighbours.set_periodic_span(periodic.x0, periodic.length)
         self.pressure_solver = make_solver(num.pressure.solver)
-        self.min_gradient = num.gradient == "min_pressure"
-        self.shell_gradient = num.gradient == "corrected_shell"
-        self._shell = (SHELL_RADIUS * self.d0, K.lattice_constants(SHELL_RADIUS)[0]) if self.shell_gradient else None
-        self._min_count = (
-            int(math.ceil(num.surface_count_ratio * self.consts.count0)) if num.surface == "density_and_count" else 0
-        )
         self.grad_coeff = self.consts.dim / self.consts.n0_nd
+        # The stages' registered options (``mps._stages``), built once for this simulation.
+        self.gradient_option = GRADIENTS[num.gradient]
+        self.gradient = self.gradient_option.build(self)
+        self.ppe_source = SOURCES[num.source].build(self)
+        self._min_count = SURFACES[num.surface].build(self)
         self.scene_diagnostics = SCENE_DIAGNOSTICS[scene.scene.diagnostics]
         self.timers: dict[str, list[float]] = {}
         self._stage_timers: dict[str, _StageTimer] = {}
@@ -189,15 +188,14 @@ class Simulation:
             f"constants: n0 = {c.n0_nd:.4f} (re = {num.re_number_density:g} d0), n0_lap = {c.n0_lap:.4f}, "
             f"lambda = {c.lambda_lap / c.d0**2:.4f} d0^2 (re = {num.re_laplacian:g} d0)",
             "predict: " + (", ".join(e.describe() for e in self.accelerations) or "no acceleration effects"),
-            f"detect surface: n* < {num.beta:g} n0"
-            + (f" and fewer than {self._min_count} neighbours within re" if self._min_count else ""),
-            f"pressure source: {num.source} (gamma = {num.source_relaxation:g}"
-            + (f", divergence weight {num.divergence_relaxation:g})" if num.source == "mixed" else ")")
+            f"detect surface: {num.surface}, {SURFACES[num.surface].description} (beta = {num.beta:g}"
+            + (f", fewer than {self._min_count} neighbours within re)" if self._min_count else ")"),
+            f"pressure source: {num.source}, {SOURCES[num.source].description} ({self.ppe_source.parameters()})"
             + (f", compressibility {num.compressibility:g} 1/Pa" if num.compressibility else ""),
             f"solve pressure: {num.pressure.solver}, rtol {num.pressure.rtol:g}, max {num.pressure.max_iterations} "
             f"iterations, warm start{', negative pressure clipped' if num.clip_negative_pressure else ''}",
             f"correct: gradient {num.gradient}"
-            + (" with correction matrix (GC)" if num.gradient_correction or self.shell_gradient else ""),
+            + (" with correction matrix (GC)" if num.gradient_correction or self.gradient_option.corrected else ""),
             "stabilisation: "
             + (f"collision below {num.collision.distance:g} d0, restitution {num.collision.restitution:g}"
                if num.collision else "none"),
@@ -267,14 +265,7 @@ class Simulation:
         self._update_neighbours()
         with self._timed("detect_surface"):
             num = self.scene.numerics
-            if num.source == "mixed":  # the source's velocity divergence in the same neighbour sweep
-                self._divergence = np.empty(self.n_solve)
-                K.number_density_divergence(
-                    self.pos, self.vel, *self.neighbours.near_arrays, self.n_solve, self.n_solve, self.consts.re_nd,
-                    self.grad_coeff, self.n, self._divergence,
-                )
-            else:
-                K.number_density(self.pos, *self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
+            self.ppe_source.sweep()  # n* (and what else the source needs) in one neighbour sweep
             K.ppe_status(
                 self.pos, *self.neighbours.arrays, self.n_fluid, self.n_solve, self.n,
                 num.beta * self.consts.n0_nd, self.consts.re_nd, self._min_count, self.consts.re_lap, self.status,
@@ -286,9 +277,7 @@ class Simulation:
         with self._timed("ppe_assembly"):
             unknown = self.status == K.UNKNOWN
             scale = c.lambda_lap * c.n0_lap * self.scene.fluid.density / (2 * c.dim * dt * dt)
-            source = num.source_relaxation * (self.n[: self.n_solve] - c.n0_nd) / c.n0_nd
-            if num.source == "mixed":  # div u from detect_surface (positions and velocities unchanged since)
-                source -= num.divergence_relaxation * dt * self._divergence
+            source = self.ppe_source.source(dt)
             indptr, indices, data, b = K.assemble_ppe(
                 self.pos, *self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
                 scale * num.compressibility,
@@ -325,23 +314,12 @@ class Simulation:
         if num.clip_negative_pressure:
             np.maximum(self.p, 0.0, out=self.p)
 
-    def pressure_gradient(self, shell: bool = True) -> np.ndarray:
+    def pressure_gradient(self, repulsion: bool = True) -> np.ndarray:
         """(n_fluid, 2) <grad p> of the scene's gradient from the current pressure and positions.
-        ``shell=False`` leaves out ``corrected_shell``'s repulsion (its GC term alone), for the
-        stability probe's energy budget."""
-        nf = self.n_fluid
-        grad = np.empty((nf, 2))
-        if self.shell_gradient:
-            r_shell, n0_shell = self._shell
-            K.pressure_gradient_shell(
-                self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
-                self.consts.n0_nd, r_shell if shell else 1e-12 * self.d0, n0_shell, grad,
-            )
-        else:
-            K.pressure_gradient(
-                self.pos, *self.neighbours.near_arrays, nf, self.n_solve, self.p, self.consts.re_nd,
-                self.consts.n0_nd, self.min_gradient, self.scene.numerics.gradient_correction, grad,
-            )
+        ``repulsion=False`` leaves out a gradient's own repulsion term (``corrected_shell``'s: its
+        GC term alone), for the stability probe's energy budget."""
+        grad = np.empty((self.n_fluid, 2))
+        self.gradient(grad, repulsion)
         return grad
 
     def correct(self, dt: float) -> None:

@@ -221,7 +221,7 @@ def energy_budget(scene: Scene, mode: int = 0, settle_steps: int = 500, progress
     if not 0 <= mode < len(order):
         raise SceneError(f"stability: mode {mode} out of range (0 to {len(order) - 1})")
     idx = order[mode]
-    shell = sim.shell_gradient
+    shell = sim.gradient_option.repulsion
     names = ["predict"] + (["pressure GC", "pressure shell"] if shell else ["pressure"])
 
     def accelerations(x: np.ndarray) -> np.ndarray:
@@ -233,7 +233,7 @@ def energy_budget(scene: Scene, mode: int = 0, settle_steps: int = 500, progress
         sim.solve_pressure(dt)
         full = -sim.pressure_gradient() / rho
         if shell:
-            gc = -sim.pressure_gradient(shell=False) / rho
+            gc = -sim.pressure_gradient(repulsion=False) / rho
             parts += [gc, full - gc]
         else:
             parts.append(full)
