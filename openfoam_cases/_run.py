@@ -63,28 +63,56 @@ def latest_time(case: Path) -> float:
 
 
 def stages(info: dict) -> list[tuple[float, float]]:
-    """(end time, write interval) of each stage."""
+    """(end time, write interval) of each stage: restart points up to the developed period, then
+    the frames."""
     t_dev, t_end, dt_out = info["developed_from"], info["end_time"], info["output_interval"]
     if 0 < t_dev < t_end:
-        return [(t_dev, min(CHECKPOINT_INTERVAL, t_dev)), (t_end, dt_out)]
+        return [(t_dev, checkpoint_interval(t_dev, dt_out)), (t_end, dt_out)]
     return [(t_end, dt_out)]
 
 
-def legs(plan: list[tuple[float, float]], t0: float) -> list[tuple[float, float]]:
+def checkpoint_interval(t_dev: float, dt_out: float) -> float:
+    """The write interval before the developed period: at most CHECKPOINT_INTERVAL, dividing
+    ``t_dev`` (interFoam writes at its end time only if it is a write time) and, where ``t_dev`` is
+    a whole number of output intervals, a whole number of them (the samplers' grid)."""
+    n = t_dev / dt_out
+    if abs(n - round(n)) < 1e-6 and round(n) >= 1:
+        frames = round(n)
+        per = max(m for m in range(1, frames + 1) if frames % m == 0 and m * dt_out <= CHECKPOINT_INTERVAL + 1e-9)
+        return per * dt_out
+    return t_dev / math.ceil(t_dev / CHECKPOINT_INTERVAL - 1e-9)
+
+
+def _off(t: float, origin: float, interval: float) -> bool:
+    k = (t - origin) / interval
+    return abs(k - round(k)) > 1e-6
+
+
+def legs(plan: list[tuple[float, float]], t0: float,
+         sample: float | None = None) -> list[tuple[float, float, float | None]]:
     """The interFoam runs left from ``t0`` through the stages ``plan`` ((end time, write interval)
-    each, one starting where the last ends): the stages not yet reached, and first, for a run
-    stopped between a stage's write times (a stopped solver writes where it stops), a run to the
-    next of them writing there alone, since interFoam counts its write times from its start."""
+    each, one starting where the last ends), as (end time, write interval, sampling interval of the
+    function objects that write on their own grid, or None to leave them be).
+
+    interFoam counts write times from its start and lets such a function object pull the step onto
+    its own write times, past the fields' when the two grids disagree.  So a run stopped off the
+    grids (a stopped solver writes where it stops) first runs to the next sampling time ``sample``
+    (or write time) with fields and samples written there alone, then to the next write time
+    sampling as usual, then through the stages not yet reached."""
     out, origin = [], 0.0
     for t_end, interval in plan:
         if t0 < t_end - 1e-9:
-            k = (t0 - origin) / interval
-            if abs(k - round(k)) > 1e-6:
-                t_next = min(origin + math.ceil(k) * interval, t_end)
-                out.append((t_next, t_next - t0))
+            fine = sample or interval
+            if _off(t0, origin, fine):
+                t_next = min(origin + math.ceil((t0 - origin) / fine - 1e-6) * fine, t_end)
+                out.append((t_next, t_next - t0, None if sample is None else t_next - t0))
+                t0 = t_next
+            if t0 < t_end - 1e-9 and _off(t0, origin, interval):
+                t_next = min(origin + math.ceil((t0 - origin) / interval - 1e-6) * interval, t_end)
+                out.append((t_next, t_next - t0, sample))
                 t0 = t_next
             if t0 < t_end - 1e-9:
-                out.append((t_end, interval))
+                out.append((t_end, interval, sample))
             t0 = t_end
         origin = t_end
     return out
@@ -131,7 +159,7 @@ def _restore_uref(case: Path) -> None:
         if not times or times[-1][0] == 0.0:
             continue
         latest = times[-1][1]
-        if not (latest / "URef").exists():
+        if (root / "0" / "URef").exists() and not (latest / "URef").exists():
             shutil.copyfile(root / "0" / "URef", latest / "URef")
 
 
@@ -311,24 +339,75 @@ def run_serial_to_end(case: Path, info: dict, progress: bool, lock: FolderLock, 
     if "write_interval" not in info:  # the generator's, kept: a resumed leg changes the controlDict's
         info = _update_info(case, write_interval=float(cd["writeInterval"]))
     plan = [(info["end_time"], info["write_interval"])]
-    t0 = latest_time(case)
-    if t0 < info["end_time"] - 1e-9:
-        bar = _progress_bar(case, t0, info["end_time"], progress)
-        try:
-            for t_end, interval in legs(plan, t0):
-                cd["endTime"], cd["writeInterval"] = t_end, interval
-                start = time.perf_counter()
-                try:
-                    _interfoam(case, 1, latest_time(case), t_end, bar, lock)
-                finally:
-                    info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start)
-                drop_stopped_times(case, plan, log)
-        finally:
-            if bar is not None:
-                bar.close()
-    if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
-        raise FoamError(f"{case}: the run stopped at t = {latest_time(case):g} s before {info['end_time']:g} s")
+    bar = _progress_bar(case, latest_time(case), info["end_time"], progress)
+    try:
+        info = _run_legs(case, plan, 1, bar, lock, info, log)
+    finally:
+        if bar is not None:
+            bar.close()
+    _check_reached_end(case, info)
     return info
+
+
+def _cap_first_step(case: Path, gap: float) -> None:
+    """Cap the time step a resumed interFoam starts with (``uniform/time``'s deltaT, in the case
+    or each processor folder) at ``gap``, the time to its first write: OpenFOAM shrinks a step at
+    most five-fold to land on a write time (Time::adjustDeltaT), so a run stopped just short of
+    one would step past it and put every later frame off the write grid."""
+    for root in sorted(case.glob("processor*")) or [case]:
+        times = time_dirs(root)
+        if not times or times[-1][0] == 0.0:
+            continue
+        stored = times[-1][1] / "uniform" / "time"
+        if stored.is_file():
+            f = FoamFile(stored)
+            if float(f["deltaT"]) > gap:
+                f["deltaT"] = gap
+
+
+def _samplers(case: Path) -> list[str]:
+    """The function objects that write on a grid of their own (writeControl adjustableRunTime):
+    every case generator sets them to the scene's output interval."""
+    functions = FoamFile(case / "system" / "controlDict").as_dict().get("functions", {})
+    return [n for n, f in functions.items()
+            if isinstance(f, dict) and f.get("writeControl") in ("adjustable", "adjustableRunTime")]
+
+
+def _run_legs(case: Path, plan: list[tuple[float, float]], np: int, bar, lock: FolderLock, info: dict,
+              log) -> dict:
+    """interFoam through the stages ``plan`` from the latest time, one leg at a time (see
+    :func:`legs`), each planned from where the last one actually stopped.  Returns the case info
+    with the wall time added."""
+    cd = FoamFile(case / "system" / "controlDict")
+    samplers = _samplers(case)
+    sample = float(info["output_interval"]) if samplers else None
+    for _ in range(3 * len(plan) + 2):  # legs that land where planned leave at most three per stage
+        t0 = latest_time(case)
+        todo = legs(plan, t0, sample)
+        if not todo:
+            return info
+        t_end, interval, leg_sample = todo[0]
+        cd["endTime"], cd["writeInterval"] = t_end, interval
+        for name in samplers:
+            cd["functions", name, "writeInterval"] = leg_sample
+        _restore_uref(case)
+        _cap_first_step(case, interval)
+        start = time.perf_counter()
+        try:
+            _interfoam(case, np, t0, t_end, bar, lock)
+        finally:
+            info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start, np=np)
+        drop_stopped_times(case, plan, log)
+        if latest_time(case) <= t0:
+            raise FoamError(f"interFoam wrote no time after t = {t0:g} s in {case}; {case / 'log.interFoam'}")
+    raise FoamError(f"{case}: interFoam did not land on the write times {plan} (latest t = {latest_time(case):g} s)")
+
+
+def _check_reached_end(case: Path, info: dict) -> None:
+    if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
+        raise FoamError(
+            f"{case}: the run stopped at t = {latest_time(case):g} s before its end time {info['end_time']:g} s"
+        )
 
 
 def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) -> dict:
@@ -366,20 +445,10 @@ def _run_stages(case: Path, info: dict, np: int, progress: bool, lock: FolderLoc
     if np > 1 and not decomposed:
         _write_decompose_dict(case, np)
         foam_run(["decomposePar", "-force"], case, "decomposePar")
-    cd = FoamFile(case / "system" / "controlDict")
     plan = stages(info)
     bar = _progress_bar(case, latest_time(case), info["end_time"], progress)
     try:
-        for t_end, write_interval in legs(plan, latest_time(case)):
-            cd["endTime"] = t_end
-            cd["writeInterval"] = write_interval
-            _restore_uref(case)
-            start = time.perf_counter()
-            try:
-                _interfoam(case, np, latest_time(case), t_end, bar, lock)
-            finally:
-                info = _update_info(case, wall_time_s=info["wall_time_s"] + time.perf_counter() - start, np=np)
-            drop_stopped_times(case, plan, log)
+        info = _run_legs(case, plan, np, bar, lock, info, log)
     finally:
         if bar is not None:
             bar.close()
@@ -387,8 +456,5 @@ def _run_stages(case: Path, info: dict, np: int, progress: bool, lock: FolderLoc
         foam_run(["reconstructPar", "-newTimes"], case, "reconstructPar")
         for p in case.glob("processor*"):
             shutil.rmtree(p)
-    if not math.isclose(latest_time(case), info["end_time"], abs_tol=1e-6):
-        raise FoamError(
-            f"{case}: the run stopped at t = {latest_time(case):g} s before its end time {info['end_time']:g} s"
-        )
+    _check_reached_end(case, info)
     return summarise(case, log=log)

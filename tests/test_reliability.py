@@ -536,10 +536,11 @@ needs_foam = pytest.mark.skipif(
 )
 
 
-def _case(tmp_path: Path) -> Path:
+def _case(tmp_path: Path, end_time: float = 1.5) -> Path:
     from openfoam_cases import build_case
 
-    return build_case(SCENES / "plunging.toml", 0.01, tmp_path / "case", ["fishway.developed_from=0.5"], end_time=1.5)
+    return build_case(SCENES / "plunging.toml", 0.01, tmp_path / "case", ["fishway.developed_from=0.5"],
+                      end_time=end_time)
 
 
 def _solvers_in(case: Path) -> list[int]:
@@ -614,6 +615,80 @@ def test_interfoam_beside_a_live_run_is_refused_and_ctrl_c_writes_the_current_ti
     r = _cli("openfoam_cases", "run", str(case), "--no-progress")
     assert r.returncode == 0, r.stderr[-2000:]
     assert (case / "summary.json").exists()
+
+
+def _whole(x: float) -> bool:
+    return abs(x - round(x)) < 1e-6 and round(x) >= 1
+
+
+def _stage_grid(plan: list[tuple[float, float]], t: float) -> tuple[float, float]:
+    """(origin, write interval) of the stage that a leg starting at ``t`` runs in."""
+    origin = 0.0
+    for t_end, interval in plan:
+        if t < t_end - 1e-9:
+            return origin, interval
+        origin = t_end
+    raise AssertionError(t)
+
+
+@given(dev=st.integers(0, 40), tail=st.integers(2, 30), frac=st.floats(0.0, 1.0))
+@settings(max_examples=200, deadline=None)
+def test_resumed_legs_reach_the_end_on_the_write_and_sampling_grids(dev, tail, frac):
+    """Legs from any stop time: they chain to the end, each writes a whole number of times, each
+    write interval is a whole number of sampling intervals, and after the first two (realigning)
+    legs every leg starts on its stage's write and sampling grids."""
+    from openfoam_cases._run import legs, stages
+
+    dt_out = 0.1
+    t_dev, t_end = dev * dt_out, dev * dt_out + tail * dt_out
+    plan = stages({"developed_from": t_dev, "end_time": t_end, "output_interval": dt_out})
+    start = frac * t_end
+    out = legs(plan, start, dt_out)
+    assert math.isclose(out[-1][0], t_end) if out else start >= t_end - 1e-9
+    for i, (end, interval, sample) in enumerate(out):
+        assert end > start
+        assert _whole((end - start) / interval), (start, end, interval)
+        assert _whole(interval / sample), (interval, sample)
+        if i >= 2:
+            origin, grid = _stage_grid(plan, start)
+            assert _whole((start - origin) / grid + 1) and _whole((start - origin) / dt_out + 1), (start, out)
+        start = end
+
+
+def _stop_interfoam_at(case: Path, t: float) -> float:
+    """Run interFoam from t = 0 to ``t`` with fields and samples written there alone, as a solver
+    stopped at ``t`` leaves the case; returns the time step it stopped with (s)."""
+    from foamlib import FoamFile
+
+    from openfoam_cases._foam import foam_run
+
+    cd = FoamFile(case / "system" / "controlDict")
+    cd["endTime"], cd["writeInterval"] = t, t
+    cd["functions", "freeSurface", "writeInterval"] = t
+    foam_run(["interFoam"], case, "interFoam.stopped")
+    return float(FoamFile(case / f"{t:g}" / "uniform" / "time")["deltaT"])
+
+
+@needs_foam
+@pytest.mark.parametrize("stop, frames", [
+    # 1e-4 s short of the 0.5 s checkpoint with a step about 40 times that: OpenFOAM shrinks a step
+    # at most five-fold to land on a write time, so the resumed step must start capped
+    (0.4999, [0.0, 0.5, 0.6, 0.7, 0.8]),
+    # halfway between frames: the free-surface sampler counts its 0.1 s from the resumed start and
+    # would pull the step past the frame at 0.6 s onto its own time 0.65 s
+    (0.55, [0.0, 0.6, 0.7, 0.8]),
+])
+def test_interfoam_stopped_off_the_write_grid_resumes_onto_it(tmp_path, stop, frames):
+    from openfoam_cases import run_case
+    from openfoam_cases._foam import time_dirs
+
+    case = _case(tmp_path, end_time=0.8)
+    dt = _stop_interfoam_at(case, stop)
+    assert dt > 10 * 1e-4  # the premise of the first case: one step is many gaps long
+    run_case(case, progress=False, log=lambda m: None)
+    assert [t for t, _ in time_dirs(case)] == frames
+    samples = sorted(float(p.name) for p in (case / "postProcessing" / "freeSurface").iterdir())
+    assert [t for t in samples if t > stop] == [t for t in frames if t > stop]  # on the frames' grid
 
 
 @needs_foam
