@@ -20,6 +20,7 @@ from typing import Any
 
 from ._files import RunFileError, read_text
 from ._text import toml_string
+from .closures import CLOSURES
 
 
 class SceneError(ValueError):
@@ -99,7 +100,8 @@ class ViscosityEffect:
     """Laminar viscosity nu <lap u> (seed eq. (6)) with nu = fluid.kinematic_viscosity."""
 
 
-TURBULENCE_MODELS = ("smagorinsky", "k_omega_sst", "k_epsilon", "realizable_k_epsilon", "rng_k_epsilon")
+TURBULENCE_MODELS = tuple(CLOSURES)
+"""The closures a scene can name (``fishway.closures``, one module each)."""
 SOLVERS = ("mps", "interFoam")
 """The two solvers a scene's closure can be given to (``effects.turbulence.solvers``)."""
 

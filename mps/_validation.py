@@ -5,15 +5,14 @@ from __future__ import annotations
 import math
 
 from fishway import scene_from_tree
-
-from ._effects import KEpsilon
+from fishway.closures import k_epsilon
 
 CHANNEL_DEPTH, CHANNEL_LENGTH, CHANNEL_SLOPE_G = 0.1, 0.3, 0.025
 """The k-epsilon open channel (m, m, m/s^2): u* = sqrt(g_x H) = 0.05 m/s."""
 
 def _log_law_constants() -> tuple[float, float]:
-    """kappa and E of the smooth-wall log law: the k-epsilon wall function's (``KEpsilon``)."""
-    return KEpsilon.KAPPA, KEpsilon.E_LOG
+    """kappa and E of the smooth-wall log law: the k-epsilon wall function's."""
+    return k_epsilon.KAPPA, k_epsilon.E_LOG
 
 
 def log_law_mean_speed(u_star: float, depth: float, nu: float) -> float:

@@ -15,6 +15,7 @@ import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
 from fishway import Scene, SceneError, dump_toml, load_scene, scene_file_tree, write_json
+from fishway.closures import CLOSURES
 
 from ._case import (
     CASE_FORMAT,
@@ -27,8 +28,9 @@ from ._case import (
 )
 from ._mesh import CaseError, PoolMesh, initial_alpha, split_gravity
 
-CLOSURES = Path(__file__).parent / "closures"
-"""Extra fields of the turbulence closures, copied only when the scene declares one."""
+CLOSURE_FIELDS = Path(__file__).parent / "closures"
+"""The closures' initial field files, one folder a field set (a closure's ``interfoam.fields``),
+copied only when the scene declares the closure."""
 
 
 def load_fishway_scene(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> Scene:
@@ -156,83 +158,32 @@ def slope_forces(case: Path, g_par: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 
 def write_turbulence(case: Path, scene: Scene, dx: float) -> None:
-    """The scene's turbulence effect as an interFoam closure (turbulenceProperties, its fields,
-    schemes and solvers); a scene without one stays laminar (the template's setting)."""
-    turb = scene.effects.turbulence_for("interFoam")  # None: MPS's alone, the reference stays laminar
-    if turb is not None and turb.model == "smagorinsky":
-        _write_smagorinsky(case, turb, scene.geometry.d0, dx)
-    elif turb is not None and turb.model in RAS_MODELS:
-        _write_ras(case, turb.model)
-
-
-SMAGORINSKY_CE = 1.048
-"""OpenFOAM's default Ce of the Smagorinsky model (kept; Ck is set from the scene's Cs)."""
-
-
-def smagorinsky_ck(cs: float, ce: float = SMAGORINSKY_CE) -> float:
-    """Ck of OpenFOAM's Smagorinsky model that gives nu_t = (Cs Delta)^2 |S|, |S| = sqrt(2 D:D).
-
-    OpenFOAM: k = 2 Ck Delta^2 D:D / Ce and nu_t = Ck Delta sqrt(k) = Ck sqrt(Ck/Ce) Delta^2 |S|, so
-    Cs^2 = Ck^1.5 / Ce^0.5 and Ck = Cs^(4/3) Ce^(1/3) (the defaults Ck 0.094, Ce 1.048 are Cs 0.168).
-    """
-    return cs ** (4.0 / 3.0) * ce ** (1.0 / 3.0)
-
-
-def _write_smagorinsky(case: Path, turb, d0: float, dx: float) -> None:
-    """The scene's turbulence effect as interFoam's LES Smagorinsky model with the same nu_t: the
-    same Cs and the same physical filter width Delta = filter_width d0 (cubeRootVol is dx here, the
-    cells being dx cubes, so deltaCoeff = filter_width d0 / dx).  Declared only when the scene
-    declares [effects.turbulence]; otherwise the case stays laminar."""
+    """The scene's closure as its module in ``fishway.closures`` tells interFoam: turbulenceProperties,
+    the closure's initial fields (``closures/<fields>/0``), and for each transported field its
+    upwind convection and a smooth solver, the momentum predictor on (k and omega need it to
+    converge in the PISO loop of a periodic pool, as measured).  A scene without a closure, or one
+    given to MPS alone, stays laminar (the template's setting)."""
+    turb = scene.effects.turbulence_for("interFoam")
+    if turb is None:
+        return
+    model = CLOSURES[turb.model].interfoam
     tp = FoamFile(case / "constant" / "turbulenceProperties")
-    tp["simulationType"] = "LES"
-    tp["LES"] = {
-        "LESModel": "Smagorinsky",
-        "turbulence": True,
-        "printCoeffs": True,
-        "delta": "cubeRootVol",
-        "cubeRootVolCoeffs": {"deltaCoeff": turb.filter_width * d0 / dx},
-        "SmagorinskyCoeffs": {"Ck": smagorinsky_ck(turb.smagorinsky), "Ce": SMAGORINSKY_CE},
-    }
-    _copy_closure(case, "smagorinsky")
-
-
-def _copy_closure(case: Path, model: str) -> None:
-    """The closure's extra fields (plain case files in openfoam_cases/closures/<model>/0)."""
-    for f in (CLOSURES / model / "0").iterdir():
+    for key, value in model.properties(turb, scene.geometry.d0, dx).items():
+        tp[key] = value
+    for f in (CLOSURE_FIELDS / model.fields / "0").iterdir():
         shutil.copyfile(f, case / "0" / f.name)
-
-
-RAS_MODELS = {
-    "k_omega_sst": ("kOmegaSST", "omega", "k_omega_sst"),
-    "k_epsilon": ("kEpsilon", "epsilon", "k_epsilon"),
-    # The standard model's variants with a limited production where the strain is large
-    # (impinging and plunging jets, where the standard one over-spreads): the same fields.
-    "realizable_k_epsilon": ("realizableKE", "epsilon", "k_epsilon"),
-    "rng_k_epsilon": ("RNGkEpsilon", "epsilon", "k_epsilon"),
-}
-"""The scene's RANS closures: OpenFOAM's model name, its second transported field and the
-closure folder its initial fields come from (``closures/``)."""
-
-
-def _write_ras(case: Path, model: str) -> None:
-    """A RANS closure with wall functions (stock v1912: k-omega SST, the standard k-epsilon of
-    Launder & Spalding 1974, or its realizable (Shih et al. 1995) and RNG (Yakhot et al. 1992)
-    variants): turbulenceProperties, the k, omega/epsilon and nut fields, their
-    schemes and solvers; the momentum predictor is on (k and omega need it to converge in the
-    PISO loop of a periodic pool, as measured)."""
-    foam_name, second, fields = RAS_MODELS[model]
-    tp = FoamFile(case / "constant" / "turbulenceProperties")
-    tp["simulationType"] = "RAS"
-    tp["RAS"] = {"RASModel": foam_name, "turbulence": True, "printCoeffs": True}
-    _copy_closure(case, fields)
+    if not model.transported:
+        return
     sch = FoamFile(case / "system" / "fvSchemes")
-    for term in ("div(phi,k)", f"div(phi,{second})", "div(rhoPhi,k)", f"div(rhoPhi,{second})"):
-        sch["divSchemes", term] = ("Gauss", "upwind")
+    for field in model.transported:
+        for flux in ("phi", "rhoPhi"):
+            sch["divSchemes", f"div({flux},{field})"] = ("Gauss", "upwind")
     sch["wallDist"] = {"method": "meshWave"}
     sol = FoamFile(case / "system" / "fvSolution")
-    for name in ("k", second, "kFinal", f"{second}Final"):  # the PISO loop's final pass reads *Final
-        sol["solvers", name] = {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-8,
-                                "relTol": 0}
+    for field in model.transported:
+        for name in (field, f"{field}Final"):  # the PISO loop's final pass reads *Final
+            sol["solvers", name] = {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-8,
+                                    "relTol": 0}
     sol["PIMPLE", "momentumPredictor"] = True
 
 

@@ -10,7 +10,7 @@ import pytest
 from fishway import STRAIN_GRADIENTS, Effects, SceneError
 from mps import EFFECTS, Simulation
 from mps import kernels as K
-from mps._effects import TURBULENCE_CLOSURES
+from mps.closures import TURBULENCE_CLOSURES
 
 from .conftest import ROOT, scene
 
@@ -478,7 +478,8 @@ def test_k_epsilon_open_channel_without_the_gradient_correction_follows_the_log_
 
 
 def _effect_classes():
-    from mps._effects import EFFECTS, TURBULENCE_CLOSURES
+    from mps._effects import EFFECTS
+    from mps.closures import TURBULENCE_CLOSURES
 
     classes = [c for c in EFFECTS.values() if isinstance(c, type)] + list(TURBULENCE_CLOSURES.values())
     return sorted(set(classes), key=lambda c: c.__name__)

@@ -16,8 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fishway import Rectangle
+from fishway.closures import CLOSURES
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
-from openfoam_cases._build import RAS_MODELS, load_fishway_scene, slope_forces
+from openfoam_cases._build import load_fishway_scene, slope_forces
 from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case, cascade_check
 from openfoam_cases._mesh import initial_alpha
 from openfoam_cases._tank import covered_fraction, first_crossing
@@ -307,14 +308,14 @@ def test_crashed_run_reports_the_log_tail(tmp_path):
 
 
 def test_smagorinsky_coefficient_matches_the_mps_effect():
-    from openfoam_cases._build import SMAGORINSKY_CE, smagorinsky_ck
+    from fishway.closures.smagorinsky import CE, openfoam_ck
 
     # OpenFOAM's defaults Ck = 0.094, Ce = 1.048 are Cs = (Ck^1.5 / Ce^0.5)^0.5 = 0.1678.
-    cs_default = (0.094**1.5 / SMAGORINSKY_CE**0.5) ** 0.5
-    assert smagorinsky_ck(cs_default) == pytest.approx(0.094, rel=1e-12)
+    cs_default = (0.094**1.5 / CE**0.5) ** 0.5
+    assert openfoam_ck(cs_default) == pytest.approx(0.094, rel=1e-12)  # float round-off only
     for cs in (0.1, 0.12, 0.2):
-        ck = smagorinsky_ck(cs)
-        assert ck**1.5 / SMAGORINSKY_CE**0.5 == pytest.approx(cs**2, rel=1e-12)
+        ck = openfoam_ck(cs)
+        assert ck**1.5 / CE**0.5 == pytest.approx(cs**2, rel=1e-12)
 
 
 @needs_foam
@@ -333,17 +334,21 @@ def test_turbulence_is_modelled_only_when_the_scene_declares_it(tmp_path):
 
 
 @needs_foam
-@pytest.mark.parametrize("model", sorted(RAS_MODELS))
-def test_ras_closure_is_written_and_runs(tmp_path, model):
+@pytest.mark.parametrize("model", sorted(CLOSURES))
+def test_every_closure_is_written_as_its_module_says_and_runs(tmp_path, model):
     from foamlib import FoamFile
 
     from openfoam_cases._run import run_case
 
-    foam_name, second, _ = RAS_MODELS[model]
-    case = _short_case(tmp_path, "ras", 1.0, 0.5, f'effects.turbulence={{model="{model}"}}')
-    tp = FoamFile(case / "constant" / "turbulenceProperties")
-    assert tp["simulationType"] == "RAS" and tp["RAS", "RASModel"] == foam_name
-    assert all((case / "0" / f).exists() for f in ("k", second, "nut"))
+    told = CLOSURES[model].interfoam
+    case = _short_case(tmp_path, "closure", 1.0, 0.5, f'effects.turbulence={{model="{model}"}}')
+    tp = FoamFile(case / "constant" / "turbulenceProperties").as_dict()
+    written = load_fishway_scene(case / "scene.toml")
+    expected = told.properties(written.effects.turbulence, written.geometry.d0, 0.01)  # the case's dx
+    assert {k: tp[k] for k in expected} == expected
+    assert all((case / "0" / f).exists() for f in ("nut", *told.transported))
+    schemes = FoamFile(case / "system" / "fvSchemes")
+    assert all(("divSchemes", f"div(phi,{f})") in schemes for f in told.transported)
     s = run_case(case, progress=False, log=lambda *a: None)
     # 1 s from rest: water has begun to pass the crest (the full run: 0.010-0.015 m^2/s);
     # the water area is kept to the solver's tolerance (spray through the top is not expected yet).
@@ -354,12 +359,14 @@ def test_k_epsilon_has_the_same_seed_values_in_both_solvers():
     """interFoam's k and epsilon start from the values the MPS closure starts from."""
     from foamlib import FoamFieldFile
 
-    from mps._effects import KEpsilon
-    from openfoam_cases._build import CLOSURES
+    from fishway.closures import k_epsilon
+    from mps.closures import KEpsilon
+    from openfoam_cases._build import CLOSURE_FIELDS
 
-    k = FoamFieldFile(CLOSURES / "k_epsilon" / "0" / "k").internal_field
-    eps = FoamFieldFile(CLOSURES / "k_epsilon" / "0" / "epsilon").internal_field
-    assert float(k) == KEpsilon.K_INITIAL and float(eps) == KEpsilon.EPS_INITIAL
+    k = FoamFieldFile(CLOSURE_FIELDS / "k_epsilon" / "0" / "k").internal_field
+    eps = FoamFieldFile(CLOSURE_FIELDS / "k_epsilon" / "0" / "epsilon").internal_field
+    assert float(k) == k_epsilon.K_INITIAL == KEpsilon.K_INITIAL
+    assert float(eps) == k_epsilon.EPS_INITIAL == KEpsilon.EPS_INITIAL
 
 
 def test_mps_refuses_a_closure_it_does_not_have():

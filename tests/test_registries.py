@@ -8,8 +8,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from fishway.closures import CLOSURES
 from mps import EFFECTS, GRADIENTS, PRESSURE_SOLVERS, SOURCES, SURFACES, SceneError, Simulation
-from mps._effects import TURBULENCE_CLOSURES
+from mps.closures import TURBULENCE_CLOSURES
+from openfoam_cases._build import CLOSURE_FIELDS
 
 from .conftest import SCENES, scene
 
@@ -73,3 +75,20 @@ def test_the_scene_checker_names_every_registered_option(key):
         load_scene(SCENES / "still_tank.toml", [f"{key}='no_such_option'"])
     message = str(refused.value)
     assert key in message and all(name in message for name in REGISTRIES[key])
+
+
+@pytest.mark.parametrize("model", sorted(CLOSURES))
+def test_every_closure_is_defined_once_for_both_solvers(model):
+    """A closure is one module of ``fishway.closures``: its interFoam field set holds nut and every
+    field it transports, and an MPS closure of that name (where MPS has one) is the one built."""
+    told = CLOSURES[model].interfoam
+    files = {p.name for p in (CLOSURE_FIELDS / told.fields / "0").iterdir()}
+    assert {"nut", *told.transported} <= files, (model, files)
+    if model in TURBULENCE_CLOSURES:
+        sim = Simulation(scene("still_tank", "run.end_time=0.1", "run.output_interval=0.05", "run.frames=false",
+                               f'effects.turbulence={{model="{model}"}}'))
+        assert any(isinstance(e, TURBULENCE_CLOSURES[model]) for e in sim.effects)
+
+
+def test_the_mps_closures_are_all_defined_in_the_core():
+    assert set(TURBULENCE_CLOSURES) <= set(CLOSURES)
