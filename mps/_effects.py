@@ -55,10 +55,8 @@ class Viscosity(BaseEffect):
         return f"viscosity nu = {self.nu:g} m^2/s (Laplacian model, re = {self.re:.4g} m)"
 
     def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
-        images, start, nbr, img = sim.neighbours.arrays
-        K.viscous_acceleration(
-            sim.pos, sim.vel, images, start, nbr, img, sim.n_fluid, sim.n_solve, self.re, self.coeff, acc
-        )
+        K.viscous_acceleration(sim.pos, sim.vel, sim.neighbours.arrays, sim.n_fluid, sim.n_solve, self.re, self.coeff,
+                               acc)
 
 
 def make_turbulence(scene, consts):

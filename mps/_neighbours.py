@@ -70,7 +70,7 @@ class NeighbourList:
         cell_start, order = K.build_cells(entry_pos, lo[0], lo[1], cell, nx, ny)
         while True:
             start, nbr, img = K.verlet_list(pos, self.n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
-                                            lo[0], lo[1], cell, nx, ny, self.rc, self.capacity)
+                                            (lo[0], lo[1], cell, nx, ny), self.rc, self.capacity)
             if start[-1] >= 0:
                 break
             self.capacity *= 2  # a row had more neighbours than slots: retry with twice as many
@@ -126,7 +126,7 @@ class NeighbourList:
 
     @property
     def arrays(self):
-        """(images, start, nbr, img): the arguments every operator kernel takes."""
+        """(images, start, nbr, img): the neighbour structure every operator kernel takes as one argument."""
         return self.images, self.start, self.nbr, self.img
 
     @property

@@ -288,8 +288,8 @@ class TwoLevelCG(ReusedSetup):
             upper = (*K.csr_upper(indptr, indices, data), np.empty((numba.get_num_threads(), n)))
         else:
             upper = _FULL_MATVEC
-        it = K.pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, self.n_agg, *self.factors,
-                             self.omega, rtol, max_iterations, *upper)
+        it = K.pcg_two_level((indptr, indices, data), b, x, inv_diag, agg, self.n_agg, self.factors, self.omega,
+                             rtol, max_iterations, upper)
         return self.record(it, fresh)
 
     _FACTORS = ("l_ptr", "l_idx", "l_val", "u_ptr", "u_idx", "u_val", "perm_r", "perm_c")

@@ -1,4 +1,5 @@
-"""The MPS simulation: owns the state, the step (named stages), the loop, outputs and checkpoints.
+"""The MPS simulation: owns the state, the step (named stages) and the loop; what a run writes is
+in ``mps._outputs``, its checkpoints in ``mps._checkpoint``.
 
 One step (Koshizuka & Oka 1996; seed 2.(2)):
   predict         u* = u + dt sum(effects' accelerations),  r* = r + dt u*      (seed eqs. (8)-(9))
@@ -15,7 +16,6 @@ import sys
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 
 from fishway import (
@@ -33,13 +33,15 @@ from fishway import (
 
 from . import kernels as K
 from ._budget import DT_FLOOR, check_frames, check_size, check_steps, free_fall_speed, reference_dt
+from ._checkpoint import checkpoint_state, restore_state
 from ._checks import check_mps_scene, load_scene
 from ._constants import Constants
-from ._diagnostics import SCENE_DIAGNOSTICS, common
+from ._diagnostics import SCENE_DIAGNOSTICS
 from ._effects import build_effects
 from ._geometry import build_particles, inside_solid
 from ._memory import keep_freed_memory
 from ._neighbours import NeighbourList
+from ._outputs import frame_data, run_summary, series_row, step_plan
 from ._pressure import SolveResult, make_solver, solve_pressure
 from ._stages import GRADIENTS, SOURCES, SURFACES
 
@@ -118,17 +120,7 @@ class Simulation:
         self.t = 0.0
         self.steps = 0
         self.collisions = 0
-        self.effects = build_effects(scene, self.consts)
-        self.accelerations = [e for e in self.effects if e.stage == "predict"]
-        viscosity = next((e for e in self.accelerations if e.name == "viscosity"), None)
-        closure = next((e for e in self.accelerations if e.absorbs_viscosity), None)
-        if viscosity is not None and closure is not None:
-            closure.fold_viscosity(viscosity.nu)  # one stress sweep for nu + nu_t
-            self.accelerations.remove(viscosity)
-        self.boundaries = [e for e in self.effects if e.stage == "boundary"]
-        self._accelerations_need_neighbours = any(e.needs_neighbours for e in self.accelerations)
-        self._dt_limited = [e for e in self.effects if e.limits_dt]
-        self._stateful = [e for e in self.effects if e.has_state]
+        self._assemble_effects()
         self.step_dt = 0.0
         """The dt of the step being taken (effects with a state of their own advance by it)."""
         periodic = next((e for e in self.boundaries if e.name == "periodic"), None)
@@ -174,41 +166,26 @@ class Simulation:
         self._force_rebuild = False
         self._last_checkpoint_wall = time.perf_counter()
         self.neighbours.update(self.pos)
-        K.number_density(self.pos, *self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
+        K.number_density(self.pos, self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
+
+    def _assemble_effects(self) -> None:
+        """The declared effects (only those are built), sorted by the hooks they take part in."""
+        self.effects = build_effects(self.scene, self.consts)
+        self.accelerations = [e for e in self.effects if e.stage == "predict"]
+        viscosity = next((e for e in self.accelerations if e.name == "viscosity"), None)
+        closure = next((e for e in self.accelerations if e.absorbs_viscosity), None)
+        if viscosity is not None and closure is not None:
+            closure.fold_viscosity(viscosity.nu)  # one stress sweep for nu + nu_t
+            self.accelerations.remove(viscosity)
+        self.boundaries = [e for e in self.effects if e.stage == "boundary"]
+        self._accelerations_need_neighbours = any(e.needs_neighbours for e in self.accelerations)
+        self._dt_limited = [e for e in self.effects if e.limits_dt]
+        self._stateful = [e for e in self.effects if e.has_state]
 
     # ---------------------------------------------------------------------------------------
     def plan(self) -> list[str]:
         """The assembled step, as the log prints it: only declared effects appear."""
-        num = self.scene.numerics
-        c = self.consts
-        lines = [
-            f"particles: {self.n_fluid} fluid, {self.particles.n_wall} wall, {self.particles.n_dummy} dummy "
-            f"(d0 = {c.d0:g} m)",
-            "initial state: " + (self.initial_origin or "the scene's water at rest"),
-            f"constants: n0 = {c.n0_nd:.4f} (re = {num.re_number_density:g} d0), n0_lap = {c.n0_lap:.4f}, "
-            f"lambda = {c.lambda_lap / c.d0**2:.4f} d0^2 (re = {num.re_laplacian:g} d0)",
-            "predict: " + (", ".join(e.describe() for e in self.accelerations) or "no acceleration effects"),
-            f"detect surface: {num.surface}, {SURFACES[num.surface].description} (beta = {num.beta:g}"
-            + (f", fewer than {self._min_count} neighbours within re)" if self._min_count else ")"),
-            f"pressure source: {num.source}, {SOURCES[num.source].description} ({self.ppe_source.parameters()})"
-            + (f", compressibility {num.compressibility:g} 1/Pa" if num.compressibility else ""),
-            f"solve pressure: {num.pressure.solver}, rtol {num.pressure.rtol:g}, max {num.pressure.max_iterations} "
-            f"iterations, warm start{', negative pressure clipped' if num.clip_negative_pressure else ''}",
-            f"correct: gradient {num.gradient}"
-            + (" with correction matrix (GC)" if num.gradient_correction or self.gradient_option.corrected else ""),
-            "stabilisation: "
-            + (f"collision below {num.collision.distance:g} d0, restitution {num.collision.restitution:g}"
-               if num.collision else "none"),
-            f"time step: dt = min({num.courant:g} d0 / v_max, {num.dt_max:g} s)",
-        ]
-        for b in self.boundaries:
-            lines.append("boundary: " + b.describe())
-        turb = self.scene.effects.turbulence
-        if turb is not None and self.scene.effects.turbulence_for("mps") is None:
-            lines.append(f"turbulence: no closure in MPS (the scene's {turb.model} is the "
-                         f"{' and '.join(turb.solvers)} reference's; MPS's particle-scale dissipation stands for it, "
-                         "as in the seed)")
-        return lines
+        return step_plan(self)
 
     def _timed(self, name: str) -> "_StageTimer":
         timer = self._stage_timers.get(name)
@@ -257,7 +234,7 @@ class Simulation:
             self._update_neighbours()
             with self._timed("collision"):
                 self.collisions += K.collide(
-                    self.pos, self.vel, *self.neighbours.near_arrays, nf, self.n_solve,
+                    self.pos, self.vel, self.neighbours.near_arrays, nf, self.n_solve,
                     col.distance * self.d0, col.restitution, dt,
                 )
 
@@ -267,7 +244,7 @@ class Simulation:
             num = self.scene.numerics
             self.ppe_source.sweep()  # n* (and what else the source needs) in one neighbour sweep
             K.ppe_status(
-                self.pos, *self.neighbours.arrays, self.n_fluid, self.n_solve, self.n,
+                self.pos, self.neighbours.arrays, self.n_fluid, self.n_solve, self.n,
                 num.beta * self.consts.n0_nd, self.consts.re_nd, self._min_count, self.consts.re_lap, self.status,
             )
 
@@ -279,7 +256,7 @@ class Simulation:
             scale = c.lambda_lap * c.n0_lap * self.scene.fluid.density / (2 * c.dim * dt * dt)
             source = self.ppe_source.source(dt)
             indptr, indices, data, b = K.assemble_ppe(
-                self.pos, *self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
+                self.pos, self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
                 scale * num.compressibility,
             )
             x = np.where(unknown, self.p[: self.n_solve], 0.0)  # warm start from the last pressure
@@ -382,128 +359,28 @@ class Simulation:
         return np.array(times)
 
     def record(self) -> dict:
-        its, solves = self._ppe_since_output
-        row = {
-            "t": self.t,
-            "dt": self._dt_last,
-            "steps": self.steps,
-            "ppe_iterations": its / solves if solves else 0.0,
-            "ppe_residual": self.last_solve.residual if solves else 0.0,
-            "neighbour_builds": self.neighbours.builds,
-        }
-        row.update(common(self))
-        row.update(self.scene_diagnostics(self))
+        """The output row of this time (``series.csv``), and its frame where the scene writes frames."""
+        row = series_row(self)
         self._ppe_since_output = [0, 0]
         self.rows.append(row)
         if self.out is not None:
             self.out.write_series(self.rows)
             if self.scene.run.frames:
-                self._write_frame()
+                self.frames = self.out.write_frame(self.output_index, self.t, self.pos, frame_data(self), self.frames)
         return row
 
-    def _write_frame(self) -> None:
-        n = self.n_total
-        vel3 = np.zeros((n, 3))
-        vel3[:, :2] = self.vel
-        surface = np.zeros(n, np.int8)
-        surface[: self.n_solve] = self.status == K.DIRICHLET
-        data = {
-            "velocity": vel3,
-            "pressure": self.p.copy(),
-            "number_density": self.n.copy(),
-            "kind": self.particles.kind.astype(np.int32),
-            "free_surface": surface.astype(np.int32),
-        }
-        for eff in self._stateful:  # e.g. k, epsilon and nu_t of a k-epsilon closure, zero off the fluid
-            for name, values in eff.frame_fields().items():
-                full = np.zeros(n)
-                full[: len(values)] = values
-                data[name] = full
-        self.frames = self.out.write_frame(self.output_index, self.t, self.pos, data, self.frames)
-
     def summary(self, status: str) -> dict:
-        measured = sum(v[0] for k, v in self.timers.items() if k in _STEP_TIMERS)
-        steps_timed = max(self.steps - 1, 0)
-        step_wall = self.wall_time - (self.first_step_wall or 0.0)
-        pss = self.n_solve * steps_timed / step_wall if step_wall > 0 else None
-        shares = {k: v[0] / measured for k, v in self.timers.items() if k in _STEP_TIMERS and measured > 0}
-        st = self.ppe
-        return {
-            "scene": self.scene.name,
-            "status": status,
-            "plan": self.plan(),
-            # What MPS ran, and what the scene declares (a closure may be interFoam's alone).
-            "effects": [e.name for e in self.effects],
-            "effects_declared": self.scene.effects.declared(),
-            "initial_state": self.initial_origin or "scene",
-            "particles": {
-                "fluid": self.n_fluid,
-                "wall": self.particles.n_wall,
-                "dummy": self.particles.n_dummy,
-                "solved": self.n_solve,
-            },
-            "d0": self.d0,
-            "t": self.t,
-            "steps": self.steps,
-            "wall_time_s": self.wall_time,
-            "first_step_wall_s": self.first_step_wall,
-            "particle_steps_per_second": pss,
-            "particle_steps_note": "fluid + wall particles per step, first step (numba compile) excluded",
-            "ms_per_step": 1e3 * step_wall / steps_timed if steps_timed else None,
-            "time_shares": shares,
-            "timers": {k: {"seconds": v[0], "calls": v[1]} for k, v in self.timers.items()},
-            "numba_threads": numba.get_num_threads(),
-            "ppe": {
-                "solver": self.scene.numerics.pressure.solver,
-                "rtol": self.scene.numerics.pressure.rtol,
-                "solves": st["solves"],
-                "mean_iterations": st["iterations"] / st["solves"] if st["solves"] else 0.0,
-                "max_iterations": st["max_iterations"],
-                "max_residual": st["max_residual"],
-                "failures": st["failures"],
-            },
-            "neighbour_builds": self.neighbours.builds,
-            "diagnostics": self.rows[-1] if self.rows else {},
-            "max_wall_penetrations": max((r["wall_penetrations"] for r in self.rows), default=0),
-            "max_escaped": max((r["escaped"] for r in self.rows), default=0),
-        }
+        """``summary.json``: what ran, how long, the PPE's statistics and the last row."""
+        return run_summary(self, status)
 
     # ---------------------------------------------------------------------------------------
     # Checkpoints.
-
-    _STATE = ("pos", "vel", "p", "n", "status", "passes")
-    """The particle arrays a checkpoint keeps (the neighbour list, the pressure solver's set-up and
-    the effects' states go with them)."""
 
     def checkpoint(self) -> None:
         """Write everything the next step depends on, so a resumed run repeats this one bit for bit."""
         if self.out is None:
             return
-        arrays = {k: getattr(self, k) for k in self._STATE}
-        arrays.update({f"neighbours.{k}": v for k, v in self.neighbours.state().items()})
-        arrays.update({f"solver.{k}": v for k, v in self.pressure_solver.state().items()})
-        for eff in self._stateful:
-            arrays.update({f"effect.{eff.name}.{k}": v for k, v in eff.state().items()})
-        ls = self.last_solve
-        meta = {
-            "t": self.t,
-            "steps": self.steps,
-            "output_index": self.output_index,
-            "rows": self.rows,
-            "frames": self.frames,
-            "timers": self.timers,
-            "ppe": self.ppe,
-            "ppe_since_output": self._ppe_since_output,
-            "last_solve": [ls.iterations, ls.residual, ls.converged],
-            "collisions": self.collisions,
-            "wall_time": self.wall_time,
-            "first_step_wall": self.first_step_wall,
-            "dt_last": self._dt_last,
-            "builds": self.neighbours.builds,
-            "force_rebuild": self._force_rebuild,
-            "n_total": self.n_total,
-        }
-        self.out.write_checkpoint(arrays, meta)
+        self.out.write_checkpoint(*checkpoint_state(self))
         self._last_checkpoint_wall = time.perf_counter()
 
     @property
@@ -565,50 +442,11 @@ class Simulation:
             arrays, meta = rd.read_checkpoint()
             sim = cls(scene, out=out, progress=progress, log=log, initial=initial)
             sim._lock = lock
-            sim._restore(rd.path / rd.CHECKPOINT, arrays, meta)
+            restore_state(sim, rd.path / rd.CHECKPOINT, arrays, meta)
         except BaseException:
             lock.release()
             raise
         return sim
-
-    def _restore(self, path: Path, arrays: dict, meta: dict) -> None:
-        bad = f"{path}: does not belong to this run's scene.toml"
-        if meta["n_total"] != self.n_total:
-            raise RunFileError(f"{bad} ({meta['n_total']} particles against {self.n_total})")
-        for k in self._STATE:
-            if arrays[k].shape != getattr(self, k).shape:
-                raise RunFileError(f"{bad} ({k} has shape {arrays[k].shape}, the scene's {getattr(self, k).shape})")
-            getattr(self, k)[...] = arrays[k]
-        try:
-            for eff in self._stateful:
-                prefix = f"effect.{eff.name}."
-                eff.load_state({k[len(prefix):]: v for k, v in arrays.items() if k.startswith(prefix)})
-            self.pressure_solver.load_state({k[len("solver."):]: v for k, v in arrays.items()
-                                             if k.startswith("solver.")})
-            self.t, self.steps, self.output_index = float(meta["t"]), int(meta["steps"]), int(meta["output_index"])
-            self.rows, self.frames = meta["rows"], [tuple(f) for f in meta["frames"]]
-            self.timers, self.ppe = meta["timers"], meta["ppe"]
-            self.wall_time, self.first_step_wall = meta["wall_time"], meta["first_step_wall"]
-            self._dt_last = meta["dt_last"]
-            self._ppe_since_output = list(meta.get("ppe_since_output", [0, 0]))
-            self.last_solve = SolveResult(*meta.get("last_solve", [0, 0.0, True]))
-            self.collisions = int(meta.get("collisions", 0))
-            # The neighbour list comes back as it was, so the resumed run sums over the same pairs in
-            # the same order as the uninterrupted one: bit for bit.
-            if "neighbours.start" in arrays:
-                self.neighbours.restore({k[len("neighbours."):]: v for k, v in arrays.items()
-                                         if k.startswith("neighbours.")})
-            else:  # a checkpoint from before the list was kept: rebuilt where it was built
-                ref = self.pos.copy()
-                ref[: self.n_fluid] = arrays["neighbour_ref_pos"]
-                self.neighbours.build(ref)
-            self.neighbours.builds = meta["builds"]
-            self._force_rebuild = meta["force_rebuild"]  # a periodic wrap the list could not follow
-        except (KeyError, TypeError, ValueError) as e:
-            raise RunFileError(f"{path}: incomplete or edited ({type(e).__name__}: {e}); resume from an earlier "
-                               "copy or run the scene again") from None
-        if not 0 <= self.output_index <= len(self.output_times()) or self.t < 0:
-            raise RunFileError(f"{bad} (t = {self.t:g} s, output {self.output_index})")
 
     def close(self) -> None:
         """Let go of the run folder's lock (``start`` and ``resume`` take it; ``run`` lets go at its end)."""
@@ -639,59 +477,17 @@ class Simulation:
         times = self.output_times()
         end = self.scene.run.end_time if until is None else min(until, self.scene.run.end_time)
         if self.output_index == 0 and not self.rows:
-            if self.out is not None:
-                self.out.write_scene(dump_toml(scene_file_tree(self.scene)))
-                for line in self.plan():
-                    self.log("plan | " + line)
-            self.record()
-            self.output_index = 1
-            self.checkpoint()  # from here on the folder can always be resumed
-        bar = None
-        if self.progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=self.scene.run.end_time, initial=self.t, unit="s", unit_scale=False,
-                       bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]",
-                       file=sys.stderr, desc=self.scene.name)
+            self._begin()
+        clock = _Clock(self)
         status = "running"
-        wall0 = time.perf_counter()
-        wall_base = self.wall_time
-        last_post = wall0
-        steps0 = self.steps
         stop = StopRequest()
         try:
             with stop:
                 while self.output_index < len(times) and times[self.output_index] <= end + 1e-12:
                     if stop.signal is not None:  # between steps: the state is a step boundary's
                         break
-                    t_next = float(times[self.output_index])
-                    rem = t_next - self.t
-                    if rem > 1e-12 * max(t_next, 1.0):
-                        k = math.ceil(rem / self.checked_dt() - 1e-9)
-                        dt = rem / max(k, 1)
-                        self.step(dt)
-                        if k <= 1:
-                            self.t = t_next
-                        self.wall_time = wall_base + time.perf_counter() - wall0
-                        if self.first_step_wall is None:
-                            self.first_step_wall = self.wall_time
-                        if bar is not None:
-                            bar.update(dt)
-                            now = time.perf_counter()
-                            if now - last_post > 0.5:
-                                bar.set_postfix_str(f"{(self.steps - steps0) / (now - wall0):.0f} steps/s",
-                                                    refresh=False)
-                                last_post = now
-                        if k > 1:
-                            continue
-                    self.t = t_next
-                    self.record()
-                    self.output_index += 1
-                    # A solver's reused set-up starts afresh at every output time, where checkpoints are
-                    # taken (kept so that runs recorded before set-ups were checkpointed repeat bit for bit).
-                    self.pressure_solver.reset()
-                    if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
-                        self.checkpoint()
+                    if self._step_towards(float(times[self.output_index]), clock):
+                        self._output_reached()
             if stop.signal is not None and not self.completed:
                 status = "interrupted"
             else:
@@ -703,9 +499,7 @@ class Simulation:
             status = "stopped"  # mid-step: the last checkpoint stays the resume point
             raise
         finally:
-            if bar is not None:
-                bar.close()
-            self.wall_time = wall_base + time.perf_counter() - wall0
+            clock.close()
             summary = self.summary(status)
             if self.out is not None:
                 if status in ("running", "interrupted", "completed"):
@@ -715,6 +509,74 @@ class Simulation:
             raise RunInterrupted(stop.name, stop.exit_code, self.t, self.steps)
         return summary
 
+    def _begin(self) -> None:
+        """t = 0: the scene and the plan written, the first row, the first checkpoint."""
+        if self.out is not None:
+            self.out.write_scene(dump_toml(scene_file_tree(self.scene)))
+            for line in self.plan():
+                self.log("plan | " + line)
+        self.record()
+        self.output_index = 1
+        self.checkpoint()  # from here on the folder can always be resumed
 
-_STEP_TIMERS = ("neighbours", "predict", "collision", "detect_surface", "ppe_assembly", "ppe_solve", "correct")
+    def _step_towards(self, t_next: float, clock: "_Clock") -> bool:
+        """One step of the output interval ending at ``t_next``, the interval's steps made equal and
+        none longer than the nominal dt; True once ``t_next`` is reached."""
+        rem = t_next - self.t
+        if rem > 1e-12 * max(t_next, 1.0):
+            k = math.ceil(rem / self.checked_dt() - 1e-9)
+            dt = rem / max(k, 1)
+            self.step(dt)
+            if k <= 1:
+                self.t = t_next
+            clock.tick(dt)
+            if k > 1:
+                return False
+        self.t = t_next
+        return True
+
+    def _output_reached(self) -> None:
+        self.record()
+        self.output_index += 1
+        # A solver's reused set-up starts afresh at every output time, where checkpoints are
+        # taken (kept so that runs recorded before set-ups were checkpointed repeat bit for bit).
+        self.pressure_solver.reset()
+        if time.perf_counter() - self._last_checkpoint_wall > self.scene.run.checkpoint_wall_seconds:
+            self.checkpoint()
+
+
+class _Clock:
+    """The run's wall time (kept in ``sim.wall_time`` across resumes) and its progress bar."""
+
+    def __init__(self, sim: Simulation):
+        self.sim = sim
+        self.wall0 = self.last_post = time.perf_counter()
+        self.wall_base = sim.wall_time
+        self.steps0 = sim.steps
+        self.bar = None
+        if sim.progress:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=sim.scene.run.end_time, initial=sim.t, unit="s", unit_scale=False,
+                            bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}{postfix}]",
+                            file=sys.stderr, desc=sim.scene.name)
+
+    def tick(self, dt: float) -> None:
+        sim = self.sim
+        sim.wall_time = self.wall_base + time.perf_counter() - self.wall0
+        if sim.first_step_wall is None:
+            sim.first_step_wall = sim.wall_time
+        if self.bar is not None:
+            self.bar.update(dt)
+            now = time.perf_counter()
+            if now - self.last_post > 0.5:
+                self.bar.set_postfix_str(f"{(sim.steps - self.steps0) / (now - self.wall0):.0f} steps/s",
+                                         refresh=False)
+                self.last_post = now
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+        self.sim.wall_time = self.wall_base + time.perf_counter() - self.wall0
+
 

@@ -69,7 +69,7 @@ def _standard(min_form: bool):
         c, corrected = sim.consts, sim.scene.numerics.gradient_correction
 
         def grad(out: np.ndarray, repulsion: bool = True) -> None:
-            K.pressure_gradient(sim.pos, *sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, sim.p, c.re_nd,
+            K.pressure_gradient(sim.pos, sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, sim.p, c.re_nd,
                                 c.n0_nd, min_form, corrected, out)
 
         return grad
@@ -91,7 +91,7 @@ def _corrected_shell(sim: "Simulation"):
     r_shell, n0_shell = SHELL_RADIUS * c.d0, K.lattice_constants(SHELL_RADIUS)[0]
 
     def grad(out: np.ndarray, repulsion: bool = True) -> None:
-        K.pressure_gradient_shell(sim.pos, *sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, sim.p, c.re_nd,
+        K.pressure_gradient_shell(sim.pos, sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, sim.p, c.re_nd,
                                   c.n0_nd, r_shell if repulsion else 1e-12 * c.d0, n0_shell, out)
 
     return grad
@@ -112,7 +112,7 @@ class DensitySource:
 
     def sweep(self) -> None:
         sim = self.sim
-        K.number_density(sim.pos, *sim.neighbours.near_arrays, sim.n_solve, sim.consts.re_nd, sim.n)
+        K.number_density(sim.pos, sim.neighbours.near_arrays, sim.n_solve, sim.consts.re_nd, sim.n)
 
     def source(self, dt: float) -> np.ndarray:
         n0 = self.sim.consts.n0_nd
@@ -133,7 +133,7 @@ class MixedSource(DensitySource):
     def sweep(self) -> None:
         """The number density and the velocity divergence at r* in one sweep of the neighbours."""
         sim = self.sim
-        K.number_density_divergence(sim.pos, sim.vel, *sim.neighbours.near_arrays, sim.n_solve, sim.n_solve,
+        K.number_density_divergence(sim.pos, sim.vel, sim.neighbours.near_arrays, sim.n_solve, sim.n_solve,
                                     sim.consts.re_nd, sim.grad_coeff, sim.n, self.divergence)
 
     def source(self, dt: float) -> np.ndarray:

@@ -69,7 +69,7 @@ def test_viscosity_folds_into_the_closures_stress_sweep(closure):
     apart = np.zeros((sim.n_fluid, 2))
     visc = next(e for e in sim.effects if e.name == "viscosity")
     visc.accelerate(sim, apart)
-    K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve, turb.re_lap,
+    K.eddy_viscous_acceleration(sim.pos, sim.vel, sim.neighbours.arrays, sim.n_fluid, sim.n_solve, turb.re_lap,
                                 2 * 2 / (sim.consts.n0_lap * sim.consts.lambda_lap), 0.0, nu_t, nu_t_wall, apart)
     assert np.allclose(folded, apart, rtol=1e-12, atol=1e-12 * np.abs(apart).max())
     for _ in range(3):
@@ -172,12 +172,13 @@ def test_k_epsilon_decays_as_homogeneous_turbulence():
     for _ in range(steps):
         kn, en = np.empty(n), np.empty(n)
         # Water at rest (no strain) and a wall layer of 0: the wall function never applies.
-        K.k_epsilon_advance(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, eff.re_nd, eff.grad_coeff,
-                            eff.re_lap, eff.lap_coeff, eff.nu, k, eps, eff.C_MU * k**2 / eps, 0.0, 0.5 * eff.d0, dt,
-                            eff.C_MU,
-                            eff.C1, eff.C2, eff.SIGMA_K, eff.SIGMA_EPS, eff.KAPPA, eff.K_MIN, eff.EPS_MIN, strain2,
-                            wall_dist, kn, en, K.STRAIN_MPS, eff.n0_nd, False, eff.E_LOG, eff.Y_PLUS_LAM,
-                            sim.vel, 0.0, False, np.zeros((0, 2)))  # no stress: an empty acc
+        K.k_epsilon_advance(
+            sim.pos, sim.vel, sim.neighbours.arrays, n, sim.n_solve,
+            (eff.re_nd, eff.grad_coeff, eff.re_lap, eff.lap_coeff, eff.n0_nd), eff._model,
+            (K.STRAIN_MPS, False, False, 0.0, 0.5 * eff.d0, dt),
+            (k, eps, eff.C_MU * k**2 / eps), (kn, en, strain2, wall_dist),
+            (sim.vel, 0.0, np.zeros((0, 2))),  # no stress: an empty acc
+        )
         k, eps = kn, en
     m = 1.0 / (eff.C2 - 1.0)
     tau = m * k0 / e0
@@ -384,7 +385,7 @@ def test_wall_pairs_take_the_chosen_eddy_viscosity(wall_stress, expect_wall_func
     by_choice = {}
     for wall_function, wall_nu_t in ((True, nu_t_w), (False, nu_t)):
         ref = np.zeros((sim.n_fluid, 2))
-        K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve, eff.re_lap,
+        K.eddy_viscous_acceleration(sim.pos, sim.vel, sim.neighbours.arrays, sim.n_fluid, sim.n_solve, eff.re_lap,
                                     coeff, eff.molecular_nu, nu_t, wall_nu_t, ref)
         by_choice[wall_function] = ref
     scale = np.abs(by_choice[True]).max()

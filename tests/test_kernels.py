@@ -35,7 +35,7 @@ def test_number_density_interior_equals_n0():
     d0 = 0.01
     pos, nl, interior = _setup(d0)
     n = np.empty(len(pos))
-    K.number_density(pos, *nl.arrays, len(pos), 2.1 * d0, n)
+    K.number_density(pos, nl.arrays, len(pos), 2.1 * d0, n)
     n0, _, _ = K.lattice_constants(2.1)
     # Exact lattice sums: only round-off differs.
     assert np.allclose(n[interior], n0, rtol=1e-12)
@@ -47,7 +47,7 @@ def test_gradient_of_linear_field_is_exact_inside():
     phi = 3.0 * pos[:, 0] - 2.0 * pos[:, 1] + 1.0
     n0, _, _ = K.lattice_constants(2.1)
     g = np.empty((len(pos), 2))
-    K.scalar_gradient(pos, *nl.arrays, len(pos), len(pos), phi, 2.1 * d0, 2 / n0, g)
+    K.scalar_gradient(pos, nl.arrays, len(pos), len(pos), phi, 2.1 * d0, 2 / n0, g)
     # The MPS gradient is exact for linear fields on an isotropic full support (round-off only).
     assert np.allclose(g[interior], [3.0, -2.0], rtol=1e-10)
 
@@ -60,11 +60,11 @@ def test_pressure_gradient_with_correction_exact_at_truncated_support(min_form):
     p = 1000.0 * (1.0 - pos[:, 1]) + 5.0 * pos[:, 0]  # increasing p everywhere has p_hat = p_i only if
     n0, _, _ = K.lattice_constants(2.1)
     g = np.empty((len(pos), 2))
-    K.pressure_gradient(pos, *nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, False, True, g)
+    K.pressure_gradient(pos, nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, False, True, g)
     top_row = np.isclose(pos[:, 1], pos[:, 1].max()) & (pos[:, 0] > 5 * d0) & (pos[:, 0] < 15 * d0)
     assert np.allclose(g[top_row], [5.0, -1000.0], rtol=1e-9)
     # Without GC the truncated support underestimates the vertical gradient (the known defect).
-    K.pressure_gradient(pos, *nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, min_form, False, g)
+    K.pressure_gradient(pos, nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, min_form, False, g)
     assert np.all(np.abs(g[top_row, 1]) < 1000.0)
 
 
@@ -76,7 +76,7 @@ def test_shell_gradient_is_exact_inside_and_repels_a_close_neighbour():
     p = 1000.0 * (1.0 - pos[:, 1]) + 5.0 * pos[:, 0]
     n0, n0s = K.lattice_constants(2.1)[0], K.lattice_constants(1.5)[0]
     g = np.empty((len(pos), 2))
-    K.pressure_gradient_shell(pos, *nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, 1.5 * d0, n0s, g)
+    K.pressure_gradient_shell(pos, nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, 1.5 * d0, n0s, g)
     assert np.allclose(g[interior], [5.0, -1000.0], rtol=1e-9)
     # Move the right-hand neighbour of a centre particle to 0.7 d0: the repulsion (p_i - p_hat_i, the
     # 10 Pa step to the row above) points the gradient at it, so -grad p / rho pushes the particle away.
@@ -85,7 +85,7 @@ def test_shell_gradient_is_exact_inside_and_repels_a_close_neighbour():
     moved = pos.copy()
     moved[j, 0] -= 0.3 * d0
     p = 1000.0 * (1.0 - moved[:, 1])
-    K.pressure_gradient_shell(moved, *nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, 1.5 * d0, n0s, g)
+    K.pressure_gradient_shell(moved, nl.arrays, len(pos), len(pos), p, 2.1 * d0, n0, 1.5 * d0, n0s, g)
     w = lambda r: 1.5 / r - 1.0  # noqa: E731 (shell weight, r in d0)
     expected = 2.0 * 10.0 * (w(0.7) / 0.7 - w(1.0)) / (n0s * d0)
     assert g[i, 0] == pytest.approx(expected, rel=1e-9)
@@ -148,7 +148,7 @@ def test_shell_gradient_matches_its_formula_on_a_disordered_cloud_with_a_free_su
     n0, n0s = K.lattice_constants(3.1)[0], K.lattice_constants(1.5)[0]
     n_fluid = n_solve - 20
     g = np.empty((n_fluid, 2))
-    K.pressure_gradient_shell(pos, *nl.arrays, n_fluid, n_solve, p, 3.1 * d0, n0, 1.5 * d0, n0s, g)
+    K.pressure_gradient_shell(pos, nl.arrays, n_fluid, n_solve, p, 3.1 * d0, n0, 1.5 * d0, n0s, g)
     expected = _shell_gradient_by_the_formula(pos, p, n_fluid, n_solve, 3.1 * d0, n0, 1.5 * d0, n0s)
     # Round-off only: sums of ~30 terms of size rho g re in a different order.
     assert np.allclose(g, expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
@@ -168,8 +168,8 @@ def test_shell_repulsion_between_fluid_particles_conserves_momentum():
     nl.build(pos)
     n0, n0s = K.lattice_constants(3.1)[0], K.lattice_constants(1.5)[0]
     full, gc = np.empty((100, 2)), np.empty((100, 2))
-    K.pressure_gradient_shell(pos, *nl.arrays, 100, 100, p, 3.1 * d0, n0, 1.5 * d0, n0s, full)
-    K.pressure_gradient_shell(pos, *nl.arrays, 100, 100, p, 3.1 * d0, n0, 1e-12, n0s, gc)  # no shell
+    K.pressure_gradient_shell(pos, nl.arrays, 100, 100, p, 3.1 * d0, n0, 1.5 * d0, n0s, full)
+    K.pressure_gradient_shell(pos, nl.arrays, 100, 100, p, 3.1 * d0, n0, 1e-12, n0s, gc)  # no shell
     shell = full - gc
     # Round-off: 100 particles' forces of size tau / d0 summed; each is far from zero.
     assert np.abs(shell).max() > 1e3
@@ -182,7 +182,7 @@ def test_laplacian_of_quadratic_is_exact_inside():
     phi = pos[:, 0] ** 2 + 3.0 * pos[:, 1] ** 2 + pos[:, 0] * pos[:, 1]
     n0, lam, _ = K.lattice_constants(4.1)
     out = np.empty(len(pos))
-    K.scalar_laplacian(pos, *nl.arrays, len(pos), len(pos), phi, 4.1 * d0, 2 * 2 / (n0 * lam * d0 * d0), out)
+    K.scalar_laplacian(pos, nl.arrays, len(pos), len(pos), phi, 4.1 * d0, 2 * 2 / (n0 * lam * d0 * d0), out)
     # lap = 2 + 6 = 8; the lambda of seed eq. (7) makes the model exact for quadratics on a lattice.
     assert np.allclose(out[interior], 8.0, rtol=1e-9)
 
@@ -191,13 +191,13 @@ def test_ppe_matrix_is_symmetric_positive_definite():
     d0 = 0.01
     pos, nl, _ = _setup(d0, n=12)
     n = np.empty(len(pos))
-    K.number_density(pos, *nl.arrays, len(pos), 2.1 * d0, n)
+    K.number_density(pos, nl.arrays, len(pos), 2.1 * d0, n)
     n0, _, count0 = K.lattice_constants(2.1)
     status = np.zeros(len(pos), np.int8)
-    K.ppe_status(pos, *nl.arrays, len(pos), len(pos), n, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
+    K.ppe_status(pos, nl.arrays, len(pos), len(pos), n, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
     assert (status == K.DIRICHLET).sum() > 0  # the lattice's edges are free surface
     src = np.random.default_rng(0).normal(size=len(pos))
-    indptr, indices, data, b = K.assemble_ppe(pos, *nl.arrays, len(pos), status, src, 4.1 * d0, 1.0, 0.0)
+    indptr, indices, data, b = K.assemble_ppe(pos, nl.arrays, len(pos), status, src, 4.1 * d0, 1.0, 0.0)
     import scipy.sparse as sp
 
     a = sp.csr_matrix((data, indices, indptr)).toarray()
@@ -250,12 +250,12 @@ def test_pair_sweeps_match_brute_force_on_a_disordered_cloud(seed):
     moving = np.arange(n) < ns  # fluid and wall neighbours; dummies count in n only
     # Round-off only: the kernels sum the same terms in another order (rtol 1e-12).
     n_star = np.empty(ns)
-    K.number_density(pos, *nl.arrays, ns, re, n_star)
+    K.number_density(pos, nl.arrays, ns, re, n_star)
     assert np.allclose(n_star, w[:ns].sum(axis=1), rtol=1e-12, atol=0.0)
 
     coeff = 2.0 / 7.0
     n_div, div = np.empty(ns), np.empty(ns)
-    K.number_density_divergence(pos, vel, *nl.arrays, ns, ns, re, coeff, n_div, div)
+    K.number_density_divergence(pos, vel, nl.arrays, ns, ns, re, coeff, n_div, div)
     du = vel[None, :, :] - vel[:, None, :]
     f = np.where(np.isfinite(r2), w / r2, 0.0) * moving[None, :]
     ref_div = coeff * (f * (du[..., 0] * dx + du[..., 1] * dy)).sum(axis=1)[:ns]
@@ -263,7 +263,7 @@ def test_pair_sweeps_match_brute_force_on_a_disordered_cloud(seed):
     assert np.allclose(div, ref_div, rtol=1e-10, atol=1e-12 * np.abs(ref_div).max())
 
     acc = np.zeros((nf, 2))
-    K.viscous_acceleration(pos, vel, *nl.arrays, nf, ns, re, coeff, acc)
+    K.viscous_acceleration(pos, vel, nl.arrays, nf, ns, re, coeff, acc)
     wm = w * moving[None, :]
     ref_acc = coeff * np.einsum("ij,ijk->ik", wm, du)[:nf]
     assert np.allclose(acc, ref_acc, rtol=1e-10, atol=1e-12 * np.abs(ref_acc).max())
@@ -282,7 +282,7 @@ def test_pressure_gradient_matches_brute_force_on_a_disordered_cloud(min_form, c
     nl.build(pos)
     n0 = K.lattice_constants(3.1)[0]
     out = np.empty((nf, 2))
-    K.pressure_gradient(pos, *nl.arrays, nf, ns, p, re, n0, min_form, corrected, out)
+    K.pressure_gradient(pos, nl.arrays, nf, ns, p, re, n0, min_form, corrected, out)
     dx, dy, r2, w = _brute(pos, re)
     w = w * (np.arange(n) < ns)[None, :]
     ref = np.empty((nf, 2))
@@ -314,7 +314,7 @@ def test_ppe_assembly_matches_brute_force_with_every_row_status():
     status[nf:nf + 5] = K.INACTIVE  # walls out of the fluid's reach
     source = rng.normal(size=ns)
     rhs, shift = 3.0, 0.25
-    indptr, indices, data, b = K.assemble_ppe(pos, *nl.arrays, ns, status, source, re, rhs, shift)
+    indptr, indices, data, b = K.assemble_ppe(pos, nl.arrays, ns, status, source, re, rhs, shift)
     a = sp.csr_matrix((data, indices, indptr), shape=(ns, ns)).toarray()
     _, _, _, w = _brute(pos, re)
     w = w[:ns, :ns] * (status != K.INACTIVE)[None, :]  # dummies and inactive walls: left out
@@ -345,7 +345,7 @@ def test_collision_matches_a_pass_over_every_pair(crowded):
     nl.build(pos)
     distance, restitution, dt = 0.5 * d0, 0.2, 1e-7
     p1, v1 = pos.copy(), vel.copy()
-    count = K.collide(p1, v1, *nl.arrays, nf, ns, distance, restitution, dt)
+    count = K.collide(p1, v1, nl.arrays, nf, ns, distance, restitution, dt)
     p2, v2 = pos.copy(), vel.copy()
     ref = 0
     images, start, nbr, img = nl.arrays

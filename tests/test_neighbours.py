@@ -74,7 +74,7 @@ def test_periodic_twin_has_same_neighbours_and_number_density():
     nl.build(pos)
     assert listed_pairs(nl) == brute_pairs(pos, len(pos), nl.rc, nl.images)
     n = np.empty(len(pos))
-    K.number_density(pos, *nl.arrays, len(pos), 2.1 * d0, n)
+    K.number_density(pos, nl.arrays, len(pos), 2.1 * d0, n)
     row = 5
     at_cut = n[(i.ravel() == 0) & (j.ravel() == row)][0]
     at_end = n[(i.ravel() == 29) & (j.ravel() == row)][0]

@@ -22,12 +22,12 @@ def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05, squeeze=1.0):
     nl = NeighbourList(cutoff=4.1 * d0, skin=0.5 * d0, n_rows=len(pos), n_moving=len(pos))
     nl.build(pos)
     nd = np.empty(len(pos))
-    K.number_density(pos, *nl.arrays, len(pos), 2.1 * d0, nd)
+    K.number_density(pos, nl.arrays, len(pos), 2.1 * d0, nd)
     n0, _, _ = K.lattice_constants(2.1)
     status = np.zeros(len(pos), np.int8)
-    K.ppe_status(pos, *nl.arrays, len(pos), len(pos), nd, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
+    K.ppe_status(pos, nl.arrays, len(pos), len(pos), nd, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
     src = np.full(len(pos), 0.01) if smooth else (nd - n0) / n0  # smooth: uniform compression
-    return K.assemble_ppe(pos, *nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0), pos, d0
+    return K.assemble_ppe(pos, nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0), pos, d0
 
 
 @pytest.mark.parametrize("name", sorted(PRESSURE_SOLVERS))

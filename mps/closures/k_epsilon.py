@@ -58,6 +58,8 @@ class KEpsilon(EddyStress):
         self.strain_gradient = scene.effects.turbulence.strain_gradient or "mps"
         self.wall_production = scene.effects.turbulence.wall_production or "strain"
         self.n0_nd = consts.n0_nd
+        self._model = (self.nu, self.C_MU, self.C1, self.C2, self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN,
+                       self.EPS_MIN, self.E_LOG, self.Y_PLUS_LAM)
 
     def describe(self) -> str:
         return (f"turbulence: k-epsilon (Launder & Spalding), C_mu = {self.C_MU:g}, C1 = {self.C1:g}, "
@@ -110,19 +112,22 @@ class KEpsilon(EddyStress):
         if self.strain_filter:
             if self._smoothed is None or len(self._smoothed) != len(sim.vel):
                 self._smoothed = np.empty_like(sim.vel)
-            K.shepard_velocity(sim.pos, sim.vel, *sim.neighbours.arrays, n, sim.n_solve, self.strain_filter,
+            K.shepard_velocity(sim.pos, sim.vel, sim.neighbours.arrays, n, sim.n_solve, self.strain_filter,
                                self._smoothed)
             vel = self._smoothed
         k_new, eps_new = self._next
         # One sweep: k and eps advanced, and the stress of the step's nu_t (OpenFOAM's order: the
         # momentum takes the nut of the last turbulence correct) added to acc.
-        K.k_epsilon_advance(sim.pos, vel, *sim.neighbours.arrays, n, sim.n_solve, self.re_nd, self.grad_coeff,
-                            self.re_lap, self.lap_coeff, self.nu, self.k, self.eps, self.nu_t,
-                            self.WALL_LAYER * self.d0, 0.5 * self.d0, sim.step_dt, self.C_MU, self.C1, self.C2,
-                            self.SIGMA_K, self.SIGMA_EPS, self.KAPPA, self.K_MIN, self.EPS_MIN, self._strain2,
-                            self._wall_dist, k_new, eps_new, _STRAIN_MODES[self.strain_gradient], self.n0_nd,
-                            self.wall_production == "wall_function", self.E_LOG, self.Y_PLUS_LAM,
-                            sim.vel, self.molecular_nu, self.wall_stress == "wall_function", acc)
+        K.k_epsilon_advance(
+            sim.pos, vel, sim.neighbours.arrays, n, sim.n_solve,
+            (self.re_nd, self.grad_coeff, self.re_lap, self.lap_coeff, self.n0_nd),
+            self._model,
+            (_STRAIN_MODES[self.strain_gradient], self.wall_production == "wall_function",
+             self.wall_stress == "wall_function", self.WALL_LAYER * self.d0, 0.5 * self.d0, sim.step_dt),
+            (self.k, self.eps, self.nu_t),
+            (k_new, eps_new, self._strain2, self._wall_dist),
+            (sim.vel, self.molecular_nu, acc),
+        )
         self._next = (self.k, self.eps)
         self.k, self.eps = k_new, eps_new
         np.multiply(self.k, self.k, out=self.nu_t)

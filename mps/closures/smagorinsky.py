@@ -36,7 +36,7 @@ class Smagorinsky(EddyStress):
     def accelerate(self, sim: "Simulation", acc: np.ndarray) -> None:
         if self.nu_t is None or len(self.nu_t) != sim.n_fluid:
             self.nu_t = np.zeros(sim.n_fluid)
-        K.eddy_viscosity(sim.pos, sim.vel, *sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, self.re_nd,
+        K.eddy_viscosity(sim.pos, sim.vel, sim.neighbours.near_arrays, sim.n_fluid, sim.n_solve, self.re_nd,
                          self.grad_coeff, self.cs_delta2, self.nu_t)
-        K.eddy_viscous_acceleration(sim.pos, sim.vel, *sim.neighbours.arrays, sim.n_fluid, sim.n_solve,
+        K.eddy_viscous_acceleration(sim.pos, sim.vel, sim.neighbours.arrays, sim.n_fluid, sim.n_solve,
                                     self.re_lap, self.coeff, self.molecular_nu, self.nu_t, self.nu_t, acc)

@@ -4,7 +4,10 @@ Conventions (see ``../shared/notes/mps-method.md``):
 - particles are ordered fluid [0, n_fluid), wall [n_fluid, n_solve), dummy [n_solve, n);
 - the neighbour list is CSR (``start``, ``nbr``, ``img``): neighbour ``nbr[k]`` of row ``i`` sits at
   ``pos[nbr[k]] + images[img[k]]``, so a periodic translation (seed eqs. (16)-(17)) is one more row of
-  ``images``; without periodic boundaries ``images`` is ``[[0, 0]]``;
+  ``images``; without periodic boundaries ``images`` is ``[[0, 0]]``; the operator kernels take the
+  four as one tuple ``pairs = (images, start, nbr, img)``, and ``weights.pair_offset`` is the one
+  place a pair's r_ij is formed; a kernel takes a tuple's arrays by index, never by unpacking
+  (numba 0.68's parallel loops lose the writes through unpacked tuple elements);
 - r_ij = r_j - r_i, w(r) = re/r - 1 for r < re (seed eq. (4)).
 
 One module a part of the physics; the package re-exports them all (``K.name``)."""

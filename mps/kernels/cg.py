@@ -106,9 +106,18 @@ def pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations):
 
 
 @njit(cache=True)
-def lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, b, work, x):
+def lu_solve_csc(lu, b, work, x):
     """x = A^-1 b from Pr A Pc = L U (scipy's SuperLU factors, CSC with sorted row indices;
-    L unit lower, U upper triangular): L U y = Pr b, x = Pc y."""
+    L unit lower, U upper triangular): L U y = Pr b, x = Pc y.  ``lu`` = (l_ptr, l_idx, l_val,
+    u_ptr, u_idx, u_val, perm_r, perm_c)."""
+    l_ptr = lu[0]
+    l_idx = lu[1]
+    l_val = lu[2]
+    u_ptr = lu[3]
+    u_idx = lu[4]
+    u_val = lu[5]
+    perm_r = lu[6]
+    perm_c = lu[7]
     n = b.shape[0]
     for i in range(n):
         work[perm_r[i]] = b[i]
@@ -200,9 +209,16 @@ def _smooth(indptr, indices, data, r, z, inv_diag, omega, first):
 
 
 @njit(cache=True, parallel=True)
-def _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx,
-                    u_val, perm_r, perm_c, z, z_is_zero):
-    """z += P A_c^-1 P^T (r - A z): the exact coarse correction of the current residual."""
+def _coarse_correct(matrix, agg, r, coarse, lu, z, z_is_zero):
+    """z += P A_c^-1 P^T (r - A z): the exact coarse correction of the current residual.
+    ``matrix`` = (indptr, indices, data); ``coarse`` = (rc, zc, work), the coarse vectors;
+    ``lu`` the coarse factors (``lu_solve_csc``)."""
+    indptr = matrix[0]
+    indices = matrix[1]
+    data = matrix[2]
+    rc = coarse[0]
+    zc = coarse[1]
+    work = coarse[2]
     n = r.shape[0]
     if z_is_zero:
         t = r  # the residual itself: no product, no copy
@@ -217,43 +233,53 @@ def _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l
     for i in range(n):  # scatter onto the aggregates: sequential (a race otherwise)
         if agg[i] >= 0:
             rc[agg[i]] += t[i]
-    lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+    lu_solve_csc(lu, rc, work, zc)
     for i in prange(n):
         if agg[i] >= 0:
             z[i] += zc[agg[i]]
 
 
 @njit(cache=True)
-def _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr, l_idx,
-                            l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z):
+def _two_level_precondition(matrix, agg, inv_diag, omega, r, coarse, lu, z):
     """z = M^-1 r.  omega = 0: the additive cycle M^-1 = D^-1 + P B P^T (B = A_c^-1 from the LU
     factors).  omega > 0: the symmetric cycle, Jacobi pre-sweep, exact coarse correction, Jacobi
     post-sweep.  M^-1 = W(2W^-1 - A)W + (I - WA) P B P^T (I - AW) with W = omega D^-1: SPD for
     any SPD coarse inverse B (a stale one included) when 2W^-1 - A is, i.e. omega < 2 / lambda_max(D^-1 A);
-    the PPE matrix is weakly diagonally dominant (lambda_max <= 2), so omega < 1 suffices."""
+    the PPE matrix is weakly diagonally dominant (lambda_max <= 2), so omega < 1 suffices.
+    Arguments as ``_coarse_correct``'s."""
+    indptr = matrix[0]
+    indices = matrix[1]
+    data = matrix[2]
+    rc = coarse[0]
     if omega == 0.0:
         z[:] = 0.0
         if rc.shape[0] > 0:
-            _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx,
-                            u_val, perm_r, perm_c, z, True)
+            _coarse_correct(matrix, agg, r, coarse, lu, z, True)
         for i in range(r.shape[0]):
             z[i] += inv_diag[i] * r[i]
         return
     _smooth(indptr, indices, data, r, z, inv_diag, omega, True)
     if rc.shape[0] > 0:
-        _coarse_correct(indptr, indices, data, agg, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx,
-                        u_val, perm_r, perm_c, z, False)
+        _coarse_correct(matrix, agg, r, coarse, lu, z, False)
     _smooth(indptr, indices, data, r, z, inv_diag, omega, False)
 
 
 @njit(cache=True)
-def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_idx, l_val, u_ptr, u_idx,
-                  u_val, perm_r, perm_c, omega, rtol, max_iterations, a_ptr, a_idx, a_val, a_diag, partial):
+def pcg_two_level(matrix, b, x, inv_diag, agg, n_agg, lu, omega, rtol, max_iterations, upper):
     """CG on A x = b (in place on x) preconditioned by ``_two_level_precondition`` (additive cycle
     for omega = 0, symmetric smoothed cycle for 0 < omega < 1); returns the iterations.
     Stops when ||b - A x|| <= rtol ||b|| (recurrence residual).  Where ``partial`` has rows, the
-    iteration's matrix product runs on A's upper triangle (a_ptr, a_idx, a_val, a_diag from
-    ``csr_upper``; ``symmetric_matvec_dot``), else on the full CSR."""
+    iteration's matrix product runs on A's upper triangle (``upper`` = (a_ptr, a_idx, a_val, a_diag,
+    partial), the first four from ``csr_upper``; ``symmetric_matvec_dot``), else on the full CSR
+    ``matrix`` = (indptr, indices, data).  ``lu``: the coarse factors (``lu_solve_csc``)."""
+    indptr = matrix[0]
+    indices = matrix[1]
+    data = matrix[2]
+    a_ptr = upper[0]
+    a_idx = upper[1]
+    a_val = upper[2]
+    a_diag = upper[3]
+    partial = upper[4]
     n = b.shape[0]
     nb2 = dot(b, b)
     if nb2 == 0.0:
@@ -265,9 +291,9 @@ def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_id
     rc = np.empty(n_agg)
     zc = np.empty(n_agg)
     work = np.empty(n_agg)
+    coarse = (rc, zc, work)
     z = np.empty(n)
-    _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr, l_idx,
-                            l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
+    _two_level_precondition(matrix, agg, inv_diag, omega, r, coarse, lu, z)
     p = z.copy()
     rz = dot(r, z)
     rr = dot(r, r)
@@ -285,17 +311,14 @@ def pcg_two_level(indptr, indices, data, b, x, inv_diag, agg, n_agg, l_ptr, l_id
             # Small system: the vector sweeps run on one thread, the update and the coarse
             # residual fused (a parallel region costs more than such a sweep).
             rr = _cg_step_coarse_residual(x, r, p, ap, alpha, agg, rc)
-            rz_new = _additive_finish_serial(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr,
-                                             u_idx, u_val, perm_r, perm_c, z)
+            rz_new = _additive_finish_serial(agg, inv_diag, r, coarse, lu, z)
         elif omega == 0.0:
             rr = _cg_step(x, r, p, ap, alpha)
             # The additive cycle fused: coarse residual, coarse solve, then z and r.z in one sweep.
-            rz_new = _additive_precondition_dot(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr,
-                                                u_idx, u_val, perm_r, perm_c, z)
+            rz_new = _additive_precondition_dot(agg, inv_diag, r, coarse, lu, z)
         else:
             rr = _cg_step(x, r, p, ap, alpha)
-            _two_level_precondition(indptr, indices, data, agg, inv_diag, omega, r, rc, zc, work, l_ptr,
-                                    l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, z)
+            _two_level_precondition(matrix, agg, inv_diag, omega, r, coarse, lu, z)
             rz_new = dot(r, z)
         if n < SERIAL_VECTOR_ROWS:
             _cg_direction_serial(p, z, rz_new / rz)
@@ -392,16 +415,18 @@ def symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, ap, partial):
 
 
 @njit(cache=True, parallel=True)
-def _additive_precondition_dot(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
-                               perm_r, perm_c, z):
+def _additive_precondition_dot(agg, inv_diag, r, coarse, lu, z):
     """z = (D^-1 + P A_c^-1 P^T) r (the additive cycle of ``_two_level_precondition``); returns r.z."""
+    rc = coarse[0]
+    zc = coarse[1]
+    work = coarse[2]
     n = r.shape[0]
     if rc.shape[0] > 0:
         rc[:] = 0.0
         for i in range(n):  # scatter onto the aggregates: sequential (a race otherwise)
             if agg[i] >= 0:
                 rc[agg[i]] += r[i]
-        lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+        lu_solve_csc(lu, rc, work, zc)
     s = 0.0
     for i in prange(n):
         zi = inv_diag[i] * r[i]
@@ -437,13 +462,15 @@ def _cg_step_coarse_residual(x, r, p, ap, alpha, agg, rc):
 
 
 @njit(cache=True)
-def _additive_finish_serial(agg, inv_diag, r, rc, zc, work, l_ptr, l_idx, l_val, u_ptr, u_idx, u_val,
-                            perm_r, perm_c, z):
+def _additive_finish_serial(agg, inv_diag, r, coarse, lu, z):
     """The rest of ``_additive_precondition_dot`` once rc = P^T r is formed: the coarse solve, then
     z = D^-1 r + P zc and r.z, on one thread."""
+    rc = coarse[0]
+    zc = coarse[1]
+    work = coarse[2]
     coarse = rc.shape[0] > 0
     if coarse:
-        lu_solve_csc(l_ptr, l_idx, l_val, u_ptr, u_idx, u_val, perm_r, perm_c, rc, work, zc)
+        lu_solve_csc(lu, rc, work, zc)
     s = 0.0
     for i in range(r.shape[0]):
         zi = inv_diag[i] * r[i]

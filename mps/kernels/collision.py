@@ -6,11 +6,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .weights import pair_offset
+
 _COLLISION_SLOTS = 8
 
 
 @njit(cache=True, parallel=True)
-def _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, scan2, slots):
+def _collision_candidates(pos, pairs, n_fluid, n_solve, scan2, slots):
     """The list entries k of the pairs (each once, as ``collide`` visits them) closer than
     sqrt(scan2), up to ``_COLLISION_SLOTS`` per row in rows of ``_COLLISION_SLOTS`` + 1 slots
     (the last one scratch); returns each row's count (a parallel scan).
@@ -18,6 +20,10 @@ def _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, scan2,
     Branch-free: every entry is written to the row's next slot, which only advances for a
     candidate.  A branch on the pair's order (j > i, half the fluid pairs in no predictable order)
     made this scan cost as much as a number-density sweep."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     width = _COLLISION_SLOTS + 1
     counts = np.zeros(n_fluid, np.int64)
     for i in prange(n_fluid):
@@ -26,8 +32,7 @@ def _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, scan2,
         c = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             slots[i * width + min(c, _COLLISION_SLOTS)] = k
             # The rare close pair first: the order test after it is then seldom evaluated.
             close = dx * dx + dy * dy < scan2
@@ -70,7 +75,7 @@ def _collide_pair(pos, vel, images, i, j, im, n_fluid, d2, restitution, dt):
 
 
 @njit(cache=True)
-def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, restitution, dt):
+def collide(pos, vel, pairs, n_fluid, n_solve, distance, restitution, dt):
     """Collision step: a fluid pair (or fluid-wall pair) closer than ``distance`` that approaches
     loses its approach speed along the pair line, with restitution e (equal masses: each particle
     takes half the impulse; a wall is immovable).  Positions move with the velocity change.
@@ -83,9 +88,13 @@ def collide(pos, vel, images, start, nbr, img, n_fluid, n_solve, distance, resti
     each other (each moves by dt |du|, a few percent of d0 at the Courant dt in these flows);
     it would then collide at the next step.  A row with more candidates than slots falls back
     to the pass over every pair."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     d2 = distance * distance
     slots = np.empty(n_fluid * (_COLLISION_SLOTS + 1), np.int64)
-    counts = _collision_candidates(pos, images, start, nbr, img, n_fluid, n_solve, 2.25 * d2, slots)
+    counts = _collision_candidates(pos, pairs, n_fluid, n_solve, 2.25 * d2, slots)
     count = 0
     if n_fluid > 0 and counts.max() > _COLLISION_SLOTS:
         for i in range(n_fluid):

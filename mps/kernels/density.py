@@ -4,30 +4,37 @@ from __future__ import annotations
 
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, _R_FLOOR, weight_r2
+from .weights import _PAIR_SUMS, _R_FLOOR, pair_offset, weight_r2
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def number_density(pos, images, start, nbr, img, n_rows, re, out):
+def number_density(pos, pairs, n_rows, re, out):
     """Seed eq. (5): n_i = sum_{j != i} w(|r_ij|), over every neighbour (fluid, wall, dummy)."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
         s = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             s += weight_r2(dx * dx + dy * dy, re)
         out[i] = s
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def number_density_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve, re, coeff, out, div):
+def number_density_divergence(pos, vel, pairs, n_rows, n_solve, re, coeff, out, div):
     """``number_density`` and the velocity divergence (same radius, same positions) in one sweep
     of the neighbours, for the mixed PPE source: out_i = sum w (seed eq. (5)) and
     <div u>_i = coeff sum (u_j - u_i) . r_ij w / r^2 (coeff = d/n0) over fluid and wall neighbours
     (walls at rest; dummies count in n only).  Branch-free over the pairs (``weight_r2``)."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     r2_floor = (_R_FLOOR * re) ** 2
     for i in prange(n_rows):
         xi = pos[i, 0]
@@ -38,8 +45,7 @@ def number_density_divergence(pos, vel, images, start, nbr, img, n_rows, n_solve
         d = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
             w = weight_r2(r2, re)
             s += w

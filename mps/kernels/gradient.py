@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, _R_FLOOR, weight, weight_r2
+from .weights import _PAIR_SUMS, _R_FLOOR, pair_offset, weight, weight_r2
 
 
 @njit(cache=True, inline="always")
@@ -36,7 +36,7 @@ def _order_key(bits):
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
+def pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
     """Seed eq. (3) with the d/n0 the text names: <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2.
 
     ``min_form``: p_hat_i = min(p_i, p_j over neighbours within re) (Koshizuka, always repulsive);
@@ -50,6 +50,10 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
     (``_order_key``: integers, which the vectorised loop reduces; a floating-point minimum kept
     the loop scalar at twice the time), and a second, per-particle pass subtracts it.
     """
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     dim = 2.0
     r2_floor = (_R_FLOOR * re) ** 2
     p_key = p.view(np.int64)
@@ -70,8 +74,7 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
             # Branch-free over the pairs (``weight_r2``): w = 0 beyond re and for dummies.
             j = nbr[k]
             jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weight is zeroed
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
             w = weight_r2(r2, re) * (1.0 if j < n_solve else 0.0)
             pj = p[jj]
@@ -106,7 +109,7 @@ def pressure_gradient(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0,
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, re, n0, r_shell, n0_shell, out):
+def pressure_gradient_shell(pos, pairs, n_fluid, n_solve, p, re, n0, r_shell, n0_shell, out):
     """Corrected gradient plus a first-shell repulsion (this project; docs/notes/2026-12-mps-numerics-measurements.md):
 
         <grad p>_i = C_i (1/n0) sum_{r < re} (p_j - p_i) r_ij w / r^2
@@ -140,6 +143,10 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
     weights are zero beyond their radius and for dummies, sum (p_j - p_i) v_ij = sum p_j v_ij -
     p_i sum v_ij, and p_hat is reduced over the pressures' order keys.
     """
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     dim = 2.0
     r2_floor = (_R_FLOOR * re) ** 2
     p_key = p.view(np.int64)
@@ -167,8 +174,7 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weights are zeroed
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
             solved = 1.0 if j < n_solve else 0.0
             fluid = 1.0 if j < n_fluid else 0.0
@@ -224,8 +230,7 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             jf = min(j, n_fluid - 1)
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
             fluid = 1.0 if j < n_fluid else 0.0
             fs = tau[jf] * fluid * max(r_shell / np.sqrt(r2) - 1.0, 0.0) / r2
@@ -244,8 +249,12 @@ def pressure_gradient_shell(pos, images, start, nbr, img, n_fluid, n_solve, p, r
 
 
 @njit(cache=True, parallel=True)
-def scalar_gradient(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coeff, out):
+def scalar_gradient(pos, pairs, n_rows, n_solve, phi, re, coeff, out):
     """<grad phi>_i = (d/n0) sum (phi_j - phi_i) r_ij w / r^2 over fluid and wall neighbours."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -255,8 +264,7 @@ def scalar_gradient(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coef
             j = nbr[k]
             if j >= n_solve:
                 continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < re * re:
                 f = (phi[j] - phi[i]) * weight(np.sqrt(r2), re) / max(r2, (_R_FLOOR * re) ** 2)

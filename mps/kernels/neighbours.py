@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .weights import pair_offset
+
 
 @njit(cache=True)
 def _cell_of(x, y, xmin, ymin, inv_cell, nx, ny):
@@ -39,15 +41,20 @@ def build_cells(entry_pos, xmin, ymin, cell, nx, ny):
 
 
 @njit(cache=True, parallel=True)
-def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order, xmin, ymin, cell, nx, ny, rc,
-                capacity):
-    """Neighbours within rc of each row particle i < n_rows: CSR (start, nbr, img).
+def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order, grid, rc, capacity):
+    """Neighbours within rc of each row particle i < n_rows: CSR (start, nbr, img), from the entries
+    in the cells of ``grid`` = (xmin, ymin, cell, nx, ny) (``build_cells``).
 
     The cells are rc / 2 wide (a 5 x 5 stencil holds every pair within rc: 6.25 rc^2 of candidates
     instead of 9 rc^2 with rc-wide cells), and the entries are copied in cell order first, so each
     cell's candidates are read contiguously.  One pass writes each row into ``capacity`` slots of
     its own, then the rows are packed.  If a row needs more slots, ``start[-1]`` is -1 and the
     caller retries with a larger capacity."""
+    xmin = grid[0]
+    ymin = grid[1]
+    cell = grid[2]
+    nx = grid[3]
+    ny = grid[4]
     m = order.shape[0]
     sx = np.empty(m)
     sy = np.empty(m)
@@ -114,8 +121,7 @@ def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
         c = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
-            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            dx, dy = pair_offset(pos, images, img, j, k, pos[i, 0], pos[i, 1])
             c += 1 if dx * dx + dy * dy < rc2 else 0  # a select, not a branch
         counts[i + 1] = c
     near_start = np.cumsum(counts)
@@ -125,8 +131,7 @@ def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
         q = near_start[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            dx = pos[j, 0] + images[img[k], 0] - pos[i, 0]
-            dy = pos[j, 1] + images[img[k], 1] - pos[i, 1]
+            dx, dy = pair_offset(pos, images, img, j, k, pos[i, 0], pos[i, 1])
             if dx * dx + dy * dy < rc2:
                 near_nbr[q] = j
                 near_img[q] = img[k]

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, weight_r2
+from .weights import _PAIR_SUMS, pair_offset, weight_r2
 
 # PPE row status.
 UNKNOWN = 0
@@ -19,12 +19,16 @@ INACTIVE = 2  # wall particle with no fluid within the Laplacian radius: left ou
 
 
 @njit(cache=True, parallel=True)
-def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, re_nd, min_count, re_lap, status):
+def ppe_status(pos, pairs, n_fluid, n_solve, n_star, beta_n0, re_nd, min_count, re_lap, status):
     """Free surface n*_i < beta n0 -> DIRICHLET; wall particles out of the fluid's reach -> INACTIVE.
 
     With ``min_count`` > 0 the surface needs a second sign too: fewer than ``min_count`` neighbours
     within re_nd (a particle beside a small void keeps its count and stays in the PPE).
     """
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     re2 = re_lap * re_lap
     rn2 = re_nd * re_nd
     for i in prange(n_solve):
@@ -36,8 +40,7 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
                 c = 0
                 for k in range(start[i], start[i + 1]):
                     j = nbr[k]
-                    dx = pos[j, 0] + images[img[k], 0] - xi
-                    dy = pos[j, 1] + images[img[k], 1] - yi
+                    dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
                     if dx * dx + dy * dy < rn2:
                         c += 1
                 surface = c < min_count
@@ -50,8 +53,7 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
                 if j < n_fluid:
-                    dx = pos[j, 0] + images[img[k], 0] - xi
-                    dy = pos[j, 1] + images[img[k], 1] - yi
+                    dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
                     if dx * dx + dy * dy < re2:
                         st = UNKNOWN
                         break
@@ -59,7 +61,7 @@ def ppe_status(pos, images, start, nbr, img, n_fluid, n_solve, n_star, beta_n0, 
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
+def assemble_ppe(pos, pairs, n_solve, status, source, re_lap, rhs_coeff, diag_shift):
     """The pressure Poisson equation as a symmetric positive definite CSR system A p = b.
 
     Koshizuka & Oka's PPE <lap p>_i = -(rho/dt^2) s_i (the seed's eq. (13) with the sign the method
@@ -71,6 +73,10 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
     One row per fluid and wall particle, so the size never changes: a particle that is not UNKNOWN
     has the row p_i = 0 (identity, decoupled), which lets a preconditioner outlive one step.
     """
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     # One pass: row i goes into its own slots (at most its Verlet neighbours + the diagonal, at
     # start[i] + i), then the rows are packed.
     slot_idx = np.empty(start[n_solve] + n_solve, np.int32)
@@ -93,8 +99,7 @@ def assemble_ppe(pos, images, start, nbr, img, n_solve, status, source, re_lap, 
             # advances for a coupling (w > 0 to an unknown).
             j = nbr[k]
             jj = min(j, n_solve - 1)  # a dummy's status is never read: its weight is zeroed
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             st = status[jj]
             w = weight_r2(dx * dx + dy * dy, re_lap) * (1.0 if (j < n_solve) & (st != INACTIVE) else 0.0)
             diag += w

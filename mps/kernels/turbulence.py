@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 from .gradient import _correction_matrix
-from .weights import _R_FLOOR, weight
+from .weights import _R_FLOOR, pair_offset, weight
 
 
 @njit(cache=True)
@@ -20,10 +20,14 @@ def _strain2_of_gradient(gxx, gxy, gyx, gyy, grad_coeff):
 
 
 @njit(cache=True)
-def _strain2(i, pos, vel, images, start, nbr, img, n_solve, re, grad_coeff):
+def _strain2(i, pos, vel, pairs, n_solve, re, grad_coeff):
     """Particle i's 2 S:S, S the strain rate from the MPS velocity gradient
     (d/n0) sum (u_j - u_i) (x) r_ij w / r^2 over fluid and wall neighbours within ``re`` (walls at
     rest)."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     xi = pos[i, 0]
     yi = pos[i, 1]
     gxx = 0.0
@@ -34,8 +38,7 @@ def _strain2(i, pos, vel, images, start, nbr, img, n_solve, re, grad_coeff):
         j = nbr[k]
         if j >= n_solve:
             continue
-        dx = pos[j, 0] + images[img[k], 0] - xi
-        dy = pos[j, 1] + images[img[k], 1] - yi
+        dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
         r2 = dx * dx + dy * dy
         if r2 < re * re:
             r2 = max(r2, (_R_FLOOR * re) ** 2)
@@ -50,20 +53,24 @@ def _strain2(i, pos, vel, images, start, nbr, img, n_solve, re, grad_coeff):
 
 
 @njit(cache=True, parallel=True)
-def eddy_viscosity(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, grad_coeff, cs_delta2, out):
+def eddy_viscosity(pos, vel, pairs, n_fluid, n_solve, re, grad_coeff, cs_delta2, out):
     """Smagorinsky sub-particle-scale viscosity nu_t = (Cs Delta)^2 |S| (Gotoh, Shibahara & Sakai
     2001), |S| = sqrt(2 S_ab S_ab) (``_strain2``)."""
     for i in prange(n_fluid):
-        out[i] = cs_delta2 * np.sqrt(_strain2(i, pos, vel, images, start, nbr, img, n_solve, re, grad_coeff))
+        out[i] = cs_delta2 * np.sqrt(_strain2(i, pos, vel, pairs, n_solve, re, grad_coeff))
 
 
 @njit(cache=True, parallel=True)
-def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, nu, nu_t, nu_t_wall,
+def eddy_viscous_acceleration(pos, vel, pairs, n_fluid, n_solve, re, coeff, nu, nu_t, nu_t_wall,
                               acc):
     """<div ((nu + nu_t) grad u)>_i ~ (2d/(lambda n0)) sum (nu + nu_ij) (u_j - u_i) w with nu_ij the
     mean of the two particles' eddy viscosities; a wall neighbour (at rest) takes ``nu_t_wall[i]``
     (the particle's own nu_t, or a wall function's).  Added to acc.  ``nu`` > 0 folds the molecular
     term of ``viscous_acceleration`` (seed eq. (6)) into the same sweep; 0 leaves it to that kernel."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -73,8 +80,7 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
             j = nbr[k]
             if j >= n_solve:
                 continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < re * re:
                 w = weight(np.sqrt(r2), re)
@@ -86,11 +92,15 @@ def eddy_viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solv
 
 
 @njit(cache=True, parallel=True)
-def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, out):
+def shepard_velocity(pos, vel, pairs, n_fluid, n_solve, rf, out):
     """Shepard-smoothed velocity of each fluid particle, u_i = sum_j W_ij u_j / sum_j W_ij over
     itself and its fluid and wall neighbours within ``rf`` (walls at their own velocity), with the
     cone W = 1 - r/rf; wall rows of ``out`` keep their velocity.  Reproduces a linear field where
     the support is full; filters particle-scale noise by about the inverse root of the count."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     for i in prange(n_fluid, n_solve):
         out[i, 0] = vel[i, 0]
         out[i, 1] = vel[i, 1]
@@ -104,8 +114,7 @@ def shepard_velocity(pos, vel, images, start, nbr, img, n_fluid, n_solve, rf, ou
             j = nbr[k]
             if j >= n_solve:
                 continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < rf * rf:
                 w = 1.0 - np.sqrt(r2) / rf
@@ -121,10 +130,7 @@ STRAIN_MPS, STRAIN_CORRECTED, STRAIN_CORRECTED_FLUID = 0, 1, 2
 
 
 @njit(cache=True, parallel=True)
-def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd, grad_coeff, re, lap_coeff, nu, k,
-                      eps, nu_t, wall_layer, wall_offset, dt, c_mu, c1, c2, sigma_k, sigma_eps, kappa, k_min, eps_min,
-                      strain2, wall_dist, k_out, eps_out, gradient_mode, n0_nd, wall_production, e_log, y_plus_lam,
-                      stress_vel, molecular_nu, wall_function_stress, acc):
+def k_epsilon_advance(pos, vel, pairs, n_fluid, n_solve, operators, model, options, fields, out, stress):
     """One step of the standard k-epsilon model (Launder & Spalding 1974) on the particles, which
     carry k and epsilon (a Lagrangian frame, so no advection term):
 
@@ -156,7 +162,50 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
     ``eddy_viscous_acceleration`` sum of ``stress_vel`` with the nu_t passed in, i.e. that of the
     step's start, as interFoam solves its momentum with the nut of the last turbulence correct;
     ``molecular_nu`` folded in, and wall pairs taking the wall function's nu_t,w of the k passed
-    (``wall_function_stress``) or the particle's own nu_t.  One neighbour sweep fewer a step."""
+    (``wall_function_stress``) or the particle's own nu_t.  One neighbour sweep fewer a step.
+
+    The arguments that travel together, as tuples: ``operators`` (re_nd, grad_coeff, re, lap_coeff,
+    n0_nd): the radii and coefficients of the gradient and Laplacian; ``model`` (nu, c_mu, c1, c2,
+    sigma_k, sigma_eps, kappa, k_min, eps_min, e_log, y_plus_lam); ``options`` (gradient_mode,
+    wall_production, wall_function_stress, wall_layer, wall_offset, dt); ``fields`` (k, eps, nu_t)
+    read; ``out`` (k_out, eps_out, strain2, wall_dist) written; ``stress`` (stress_vel,
+    molecular_nu, acc)."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
+    re_nd = operators[0]
+    grad_coeff = operators[1]
+    re = operators[2]
+    lap_coeff = operators[3]
+    n0_nd = operators[4]
+    nu = model[0]
+    c_mu = model[1]
+    c1 = model[2]
+    c2 = model[3]
+    sigma_k = model[4]
+    sigma_eps = model[5]
+    kappa = model[6]
+    k_min = model[7]
+    eps_min = model[8]
+    e_log = model[9]
+    y_plus_lam = model[10]
+    gradient_mode = options[0]
+    wall_production = options[1]
+    wall_function_stress = options[2]
+    wall_layer = options[3]
+    wall_offset = options[4]
+    dt = options[5]
+    k = fields[0]
+    eps = fields[1]
+    nu_t = fields[2]
+    k_out = out[0]
+    eps_out = out[1]
+    strain2 = out[2]
+    wall_dist = out[3]
+    stress_vel = stress[0]
+    molecular_nu = stress[1]
+    acc = stress[2]
     r_far2 = max(re_nd, re) ** 2
     stress = acc.shape[0] > 0
     for i in prange(n_fluid):
@@ -181,8 +230,7 @@ def k_epsilon_advance(pos, vel, images, start, nbr, img, n_fluid, n_solve, re_nd
             j = nbr[m]
             if j >= n_solve:
                 continue
-            dx = pos[j, 0] + images[img[m], 0] - xi
-            dy = pos[j, 1] + images[img[m], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, m, xi, yi)
             r2 = dx * dx + dy * dy
             if j >= n_fluid and r2 < dmin2:
                 dmin2 = r2

@@ -5,17 +5,21 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, weight, weight_r2
+from .weights import _PAIR_SUMS, pair_offset, weight, weight_r2
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
-def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re, coeff, acc):
+def viscous_acceleration(pos, vel, pairs, n_fluid, n_solve, re, coeff, acc):
     """Seed eq. (6): nu <lap u>_i = (2 d nu / (n0 lambda)) sum (u_j - u_i) w, added to acc.
 
     ``coeff`` = 2 d nu / (n0 lambda) with n0, lambda of the Laplacian radius.  Neighbours are fluid
     and wall particles (wall velocity zero: approximate no-slip); dummies hold no velocity.
     Branch-free over the pairs (``weight_r2``).
     """
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -25,8 +29,7 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
         ay = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             w = weight_r2(dx * dx + dy * dy, re) * (1.0 if j < n_solve else 0.0)  # dummies: none
             ax += (vel[j, 0] - ui) * w
             ay += (vel[j, 1] - vi) * w
@@ -35,8 +38,12 @@ def viscous_acceleration(pos, vel, images, start, nbr, img, n_fluid, n_solve, re
 
 
 @njit(cache=True, parallel=True)
-def scalar_laplacian(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coeff, out):
+def scalar_laplacian(pos, pairs, n_rows, n_solve, phi, re, coeff, out):
     """<lap phi>_i = (2d/(lambda n0)) sum (phi_j - phi_i) w over fluid and wall neighbours."""
+    images = pairs[0]
+    start = pairs[1]
+    nbr = pairs[2]
+    img = pairs[3]
     for i in prange(n_rows):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -45,7 +52,6 @@ def scalar_laplacian(pos, images, start, nbr, img, n_rows, n_solve, phi, re, coe
             j = nbr[k]
             if j >= n_solve:
                 continue
-            dx = pos[j, 0] + images[img[k], 0] - xi
-            dy = pos[j, 1] + images[img[k], 1] - yi
+            dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             s += (phi[j] - phi[i]) * weight(np.sqrt(dx * dx + dy * dy), re)
         out[i] = coeff * s

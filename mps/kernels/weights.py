@@ -53,3 +53,10 @@ def lattice_constants(re):
             if r < re:
                 count += 1
     return sw, swr2 / sw, count
+
+
+@njit(cache=True, inline="always")
+def pair_offset(pos, images, img, j, k, xi, yi):
+    """r_ij = r_j + image - r_i of pair ``k`` of a row at (xi, yi), neighbour ``j = nbr[k]``: the
+    one place a pair's periodic image is applied (seed eqs. (16)-(17))."""
+    return pos[j, 0] + images[img[k], 0] - xi, pos[j, 1] + images[img[k], 1] - yi
