@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test openfoam plunging streaming case-check vof_convergence vof_cascade dam_break accuracy bench status lint clean
+.PHONY: test openfoam plunging streaming case-check vof_convergence vof_cascade dam_break accuracy accuracy-docs bench status lint clean
 
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
@@ -95,6 +95,12 @@ export FISHWAY_ACCURACY_ARGS := $(value ACCURACY_ARGS)
 unexport ACCURACY_ARGS
 accuracy: $(STAMP) openfoam
 	$(PY) -m compare.accuracy --out results/accuracy --record bench/results.json
+
+# The committed accuracy report (docs/accuracy/, shown by docs/accuracy.md): the last make accuracy's.
+accuracy-docs:
+	@test -f results/accuracy/report.md || { echo "error: results/accuracy/report.md: run make accuracy first" >&2; exit 2; }
+	mkdir -p docs/accuracy
+	cp results/accuracy/report.md results/accuracy/*_error_vs_time.png docs/accuracy/
 
 # Benchmarks: dam break at several resolutions -> bench/results.json; the full 24 s fishway runs
 # -> bench/fishway.json (plunging three times, its median reported: this machine's speed drifts);
