@@ -1,90 +1,225 @@
-"""Benchmark: the MPS dam break at several resolutions -> bench/results.json.
+"""Benchmark: MPS cost per particle-step by size and thread count -> bench/results.json (``mps_dam_break``).
 
-Each level runs the first steps of the collapse from rest (the column starts to fall, the
-pressure solve is warm-started from the last step) after one untimed warm-up step that keeps the
-numba compile out of the figures.  Particle-steps count fluid + wall particles (those the step
-updates or solves for); dummies are excluded.  Run: ``make bench`` or
-``python -m bench.bench_dam_break --out bench/results.json [--levels 12 24 ...]``.
+Every size runs the same simulated window: the dam break of ``scenes/dam_break.toml`` (its numerics
+as they stand) from the release to ``WINDOW_S``, after one untimed step (the numba compile or cache
+load, the first neighbour list), so every size measures the same phase of the same flow.  Each
+(size, threads) pair runs in a process of its own, started with that many numba threads, so its
+memory high-water mark is its own.  A run records wall and CPU time, the load average before and
+after it, the CPU time every other process on the machine took meanwhile (``/proc/stat``), the thread
+count, the CPU model, the PPE's iterations and true relative residual of every timed step, and its
+peak resident memory.  A run during which the rest of the machine took more than ``BUSY_CORES``
+cores, or whose CPU time fell short of its threads' share of the wall time, is marked ``busy``
+and left out of the figures the targets are read from.  Growth is computed by size (the rows
+sorted by particle count), not in the order the sizes were given.
+
+Particle-steps count the particles the step updates or solves for (fluid + wall); dummies are
+excluded.  Run: ``make bench`` or ``python -m bench.bench_dam_break --out bench/results.json``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
+import resource
+import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numba
-
-from mps import Simulation, load_scene
-
 ROOT = Path(__file__).resolve().parent.parent
 
-A = 0.146  # m, column width in scenes/dam_break.toml
+A = 0.146
+"""m, the column width of scenes/dam_break.toml (a x 2a in a tank 4a x 5a)."""
+SIZES = (1_000, 10_000, 16_000, 100_000, 1_000_000)
+"""Solved particles (fluid + wall) of the levels, about: the issue's decades and the 16k of the per-core target."""
+THREADS = (1, 2)
+WINDOW_S = 0.02
+"""s of simulated time from the release: the collapse's first 20 ms, dt_max-limited below 1e5
+particles and Courant-limited above (95 steps at 1e6)."""
+BUSY_CORES = 0.25
+"""Cores the other processes may take during a run before it is marked busy: a quarter of a core
+beside a one-thread run is what the shell and the kernel take on an idle machine here (measured
+0.01-0.05), and a second job takes a whole one."""
+CPU_SHARE = 0.9
+"""A run's CPU time below this share of threads x wall time is marked busy: its threads waited
+for cores (a numba pool at rest between parallel regions spins, so an idle-machine run reads
+0.95-1.0 of its threads)."""
+TARGETS = {"particle_steps_per_second_at_16k_one_thread": 8.75e5, "cost_growth_1e3_to_1e6_at_most": 1.3,
+           "two_thread_speedup_from_16k_at_least": 1.8}
+"""Issue 33: 5x MPS-Basic's 175k particle-steps/s at 16k and rtol 1e-6 on one thread; cost per
+particle-step flat to 1.3x over three decades; two threads 1.8x one from 16k particles up."""
 
 
-def bench_level(across: int, steps: int, solver: str | None = None, repeats: int = 1) -> dict:
-    """One level's figures from ``repeats`` runs back to back (``median_run``)."""
-    return median_run([_one_level_run(across, steps, solver) for _ in range(max(1, repeats))])
+def across_for(solved: int) -> int:
+    """Particles across the column width a for about ``solved`` fluid + wall particles: a x 2a of
+    fluid (2 n^2) and two wall layers round a tank 4a x 5a (28 n)."""
+    return max(4, round((-28 + math.sqrt(784 + 8 * solved)) / 4))
 
 
-def median_run(runs: list[dict]) -> dict:
-    """Runs of one level from the same initial state (the same steps and iterations each time; only
-    the wall time differs): the run with the median wall time, with every run's ms per step.  The
-    machine's memory speed drifts by tens of percent within minutes (docs/speed.md), and the
-    largest level, whose matrix streams from memory, feels it most: one run per level moved the
-    cost growth from 1.36x to 1.71x between two runs of the whole bench."""
-    runs = sorted(runs, key=lambda r: r["wall_s"])
-    out = dict(runs[len(runs) // 2])
-    out["repeats"] = len(runs)
-    out["ms_per_step_runs"] = [r["ms_per_step"] for r in runs]
-    return out
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
 
 
-def _one_level_run(across: int, steps: int, solver: str | None) -> dict:
-    sets = [f"geometry.d0={A / across!r}", "run.frames=false"]
-    if solver:
-        sets.append(f"numerics.pressure.solver={solver!r}")
-    s = load_scene(ROOT / "scenes" / "dam_break.toml", sets)
-    sim = Simulation(s)
-    sim.step(sim.nominal_dt())  # warm-up: compile (or load the numba cache) outside the timing
+def _busy_seconds() -> float | None:
+    """CPU seconds every process on the machine has taken since boot (``/proc/stat``), or None."""
+    try:
+        fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+    except OSError:
+        return None
+    ticks = [int(v) for v in fields]
+    idle = ticks[3] + (ticks[4] if len(ticks) > 4 else 0)  # idle + iowait
+    busy = sum(ticks[:8]) - idle  # user nice system idle iowait irq softirq steal
+    return busy / os.sysconf("SC_CLK_TCK")
+
+
+def _rss_bytes() -> int:
+    return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def measure(across: int, threads: int, window: float = WINDOW_S) -> dict:
+    """One run of the window at ``across`` particles across a with ``threads`` numba threads (in
+    this process, whose numba pool must have been started with that many)."""
+    import numba
+
+    from mps import Simulation, load_scene
+
+    numba.set_num_threads(threads)
+    rss_imports = _rss_bytes()
+    scene = load_scene(ROOT / "scenes" / "dam_break.toml", [f"geometry.d0={A / across!r}", "run.frames=false"])
+    sim = Simulation(scene)
+    sim.step(sim.nominal_dt())  # untimed: compile or cache load, the first neighbour list
     sim.timers.clear()
-    ppe0 = dict(sim.ppe)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.step(sim.nominal_dt())
-    wall = time.perf_counter() - t0
+    start_t, start_steps = sim.t, sim.steps
+    iterations, residuals = [], []
+    load0 = os.getloadavg()
+    busy0, cpu0, wall0 = _busy_seconds(), time.process_time(), time.perf_counter()
+    while sim.t < window * (1 - 1e-9):
+        sim.step(min(sim.nominal_dt(), window - sim.t))
+        iterations.append(sim.last_solve.iterations)
+        residuals.append(sim.last_solve.residual)
+    wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
+    busy1 = _busy_seconds()
+    others = None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall)
+    steps = sim.steps - start_steps
     shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
-    solves = sim.ppe["solves"] - ppe0["solves"]
-    its = sim.ppe["iterations"] - ppe0["iterations"]
+    pr = scene.numerics.pressure
     return {
         "particles_across_column": across,
+        "d0_m": scene.geometry.d0,
         "fluid": sim.n_fluid,
         "solved_particles": sim.n_solve,
         "total_particles": sim.n_total,
+        "threads": numba.get_num_threads(),
+        "window_s": [start_t, sim.t],
         "steps": steps,
-        "simulated_time_s": sim.t,
         "wall_s": wall,
+        "cpu_s": cpu,
+        "cpu_per_thread_wall": cpu / (threads * wall),
+        "other_processes_cores": others,
+        "load_average_before": load0[0],
+        "load_average_after": os.getloadavg()[0],
         "ms_per_step": 1e3 * wall / steps,
         "particle_steps_per_second": sim.n_solve * steps / wall,
         "ns_per_particle_step": 1e9 * wall / (sim.n_solve * steps),
-        "time_share": {
-            "neighbour_search": shares.get("neighbours", 0.0),
-            "ppe_assembly": shares.get("ppe_assembly", 0.0),
-            "ppe_solve": shares.get("ppe_solve", 0.0),
-            "predict": shares.get("predict", 0.0),
-            "collision": shares.get("collision", 0.0),
-            "detect_surface": shares.get("detect_surface", 0.0),
-            "correct": shares.get("correct", 0.0),
-        },
-        "ppe_mean_iterations": its / solves if solves else 0.0,
-        "ppe_max_residual": sim.ppe["max_residual"],
-        "ppe_solver": s.numerics.pressure.solver,
-        "ppe_rtol": s.numerics.pressure.rtol,
+        "time_share": {k.replace("neighbours", "neighbour_search"): v for k, v in sorted(shares.items())},
+        "ppe_solver": pr.solver,
+        "ppe_rtol": pr.rtol,
+        "ppe_iterations": iterations,
+        "ppe_residuals": residuals,
+        "ppe_mean_iterations": statistics.fmean(iterations),
+        "ppe_max_residual": max(residuals),
+        "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+        "rss_after_imports_bytes": rss_imports,
     }
+
+
+def busy_reason(run: dict) -> str | None:
+    """Why a run's figures do not count (the machine was busy), or None."""
+    others = run.get("other_processes_cores")
+    if others is not None and others > BUSY_CORES:
+        return f"other processes took {others:.2f} cores (more than {BUSY_CORES})"
+    if run["cpu_per_thread_wall"] < CPU_SHARE:
+        return (f"CPU time {run['cpu_per_thread_wall']:.2f} of threads x wall (below {CPU_SHARE}): "
+                "its threads waited for cores")
+    return None
+
+
+def _child(across: int, threads: int, window: float) -> dict:
+    """``measure`` in a fresh process started with ``threads`` numba threads."""
+    env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
+    cmd = [sys.executable, "-m", "bench.bench_dam_break", "--child", str(across), str(threads), repr(window)]
+    done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"bench: the run at {across} across, {threads} threads failed: "
+                         f"{(done.stderr.strip().splitlines() or ['no output'])[-1]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def summarise(runs: list[dict]) -> dict:
+    """The table and the targets from every run: per (size, threads) the median of its idle runs;
+    growth by size over one thread; two threads against one at each size."""
+    table = {}
+    for r in runs:
+        table.setdefault((r["solved_particles"], r["threads"]), []).append(r)
+    rows = []
+    for _, rs in sorted(table.items()):
+        idle = [r for r in rs if not r["busy"]]
+        use = sorted(idle or rs, key=lambda r: r["wall_s"])
+        med = dict(use[len(use) // 2])
+        med["repeats"] = len(rs)
+        med["idle_repeats"] = len(idle)
+        med["ms_per_step_runs"] = [r["ms_per_step"] for r in rs]
+        for k in ("ppe_iterations", "ppe_residuals"):
+            med.pop(k)
+        rows.append(med)
+    one = [r for r in rows if r["threads"] == 1 and r["idle_repeats"]]
+    two = {r["solved_particles"]: r for r in rows if r["threads"] == 2 and r["idle_repeats"]}
+    growth = one[-1]["ns_per_particle_step"] / one[0]["ns_per_particle_step"] if len(one) > 1 else None
+    speedup = {str(r["solved_particles"]): r["ms_per_step"] / two[r["solved_particles"]]["ms_per_step"]
+               for r in one if r["solved_particles"] in two}
+    near16 = min(one, key=lambda r: abs(math.log(r["solved_particles"] / 16_000)), default=None)
+    big = [r for r in one if r["solved_particles"] >= 0.9 * 16_000]
+    mem = list(zip(one, one[1:], strict=False))
+    met = {
+        "particle_steps_per_second_at_16k_one_thread": None if near16 is None else near16["particle_steps_per_second"],
+        "cost_growth_1e3_to_1e6": growth,
+        "two_thread_speedup_from_16k": min((speedup[str(r["solved_particles"])] for r in big
+                                            if str(r["solved_particles"]) in speedup), default=None),
+    }
+    return {
+        "levels": rows,
+        "cost_growth_by_size_one_thread": growth,
+        "two_thread_speedup": speedup,
+        "memory_bytes_per_particle": {
+            f"{a['total_particles']}-{b['total_particles']}": (b["peak_rss_bytes"] - a["peak_rss_bytes"])
+            / (b["total_particles"] - a["total_particles"]) for a, b in mem},
+        "measured": met,
+        "targets": TARGETS,
+        "targets_met": {
+            "particle_steps_per_second_at_16k_one_thread": _at_least(met["particle_steps_per_second_at_16k_one_thread"],
+                                                                    TARGETS["particle_steps_per_second_at_16k_one_thread"]),
+            "cost_growth_1e3_to_1e6": None if growth is None else growth <= TARGETS["cost_growth_1e3_to_1e6_at_most"],
+            "two_thread_speedup_from_16k": _at_least(met["two_thread_speedup_from_16k"],
+                                                    TARGETS["two_thread_speedup_from_16k_at_least"]),
+        },
+        "busy_runs": [f"{r['solved_particles']} particles, {r['threads']} threads: {r['busy']}"
+                      for r in runs if r["busy"]],
+    }
+
+
+def _at_least(v, target):
+    return None if v is None else v >= target
 
 
 def _write(out: Path, data: dict) -> None:
@@ -96,65 +231,64 @@ def _write(out: Path, data: dict) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "bench" / "results.json"))
-    ap.add_argument("--levels", type=int, nargs="*", default=[12, 24, 48, 80, 140, 230],
-                    help="particles across the column width a")
-    ap.add_argument("--steps", type=int, default=None,
-                    help="steps per level (default: 300 below 1k particles, fewer as levels grow)")
+    ap.add_argument("--sizes", type=float, nargs="*", default=list(SIZES),
+                    help="solved particles (fluid + wall) of each level, about (default: 1e3 1e4 16e3 1e5 1e6)")
+    ap.add_argument("--threads", type=int, nargs="*", default=list(THREADS))
     ap.add_argument("--repeats", type=int, default=3,
-                    help="sweeps over the levels; each level's median run is reported (default 3)")
-    ap.add_argument("--solver", default=None,
-                    help="a registered pressure solver other than the scene's: written under "
-                         "mps_dam_break_solvers.<name>, the main figures are left as they are")
+                    help="sweeps over the levels, each level's median idle run reported (default 3; one above 2e5)")
+    ap.add_argument("--window", type=float, default=WINDOW_S,
+                    help=f"simulated seconds from the release (default {WINDOW_S})")
+    ap.add_argument("--child", nargs=3, metavar=("ACROSS", "THREADS", "WINDOW"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    # The repeats sweep all levels in turn, so that each level's median spans the whole bench's
-    # time and a slow spell of the machine does not land on one level alone.
-    runs: dict[int, list[dict]] = {n: [] for n in args.levels}
+    if args.child:
+        print(json.dumps(measure(int(args.child[0]), int(args.child[1]), float(args.child[2]))))
+        return 0
+    levels = sorted({across_for(int(n)) for n in args.sizes})
+    runs = []
+    # Sweeps over every level in turn: a slow spell of the machine spreads over the levels.
     for k in range(max(1, args.repeats)):
-        for n in args.levels:
-            steps = args.steps or (300 if n <= 16 else 150 if n <= 50 else 60 if n <= 100 else 20)
-            r = _one_level_run(n, steps, args.solver)
-            runs[n].append(r)
-            print(f"  sweep {k + 1}/{args.repeats}: {r['solved_particles']} particles {r['ms_per_step']:.2f} ms/step",
-                  flush=True)
-    rows = []
-    for n in args.levels:
-        r = median_run(runs[n])
-        rows.append(r)
-        print(f"{r['solved_particles']:7d} particles  {r['ms_per_step']:8.2f} ms/step "
-              f"({' / '.join(f'{m:.2f}' for m in r['ms_per_step_runs'])})  "
-              f"{r['particle_steps_per_second'] / 1e3:7.0f} k particle-steps/s  "
-              f"PPE {r['ppe_mean_iterations']:5.1f} it ({100 * r['time_share']['ppe_solve']:.0f} % solve, "
-              f"{100 * r['time_share']['ppe_assembly']:.0f} % assembly, "
-              f"{100 * r['time_share']['neighbour_search']:.0f} % neighbours)", flush=True)
-    cost = [r["ns_per_particle_step"] for r in rows]
+        for across in levels:
+            for threads in args.threads:
+                if k and 2 * across * across > 2e5:
+                    continue  # one run of the largest levels: minutes each, and steadier than the small ones
+                r = _child(across, threads, args.window)
+                r["busy"] = busy_reason(r)
+                runs.append(r)
+                print(f"  sweep {k + 1}/{args.repeats}: {r['solved_particles']:8d} particles, {threads} thread(s): "
+                      f"{r['steps']:4d} steps, {r['ms_per_step']:9.2f} ms/step, "
+                      f"{r['particle_steps_per_second'] / 1e3:6.0f} k particle-steps/s, "
+                      f"cpu/wall {r['cpu_s'] / r['wall_s']:.2f}, others {r['other_processes_cores'] or 0:.2f} cores"
+                      + (f"  BUSY: {r['busy']}" if r["busy"] else ""),
+                      flush=True)
+    s = summarise(runs)
+    for r in s["levels"]:
+        sh = r["time_share"]
+        print(f"{r['solved_particles']:8d} particles {r['threads']} thr {r['ms_per_step']:9.2f} ms/step "
+              f"{r['particle_steps_per_second'] / 1e3:6.0f} k/s  PPE {r['ppe_mean_iterations']:5.1f} it "
+              f"({100 * sh.get('ppe_solve', 0):.0f} % solve, {100 * sh.get('ppe_assembly', 0):.0f} % assembly, "
+              f"{100 * sh.get('neighbour_search', 0):.0f} % neighbours)  {r['peak_rss_bytes'] / 2**20:7.0f} MiB",
+              flush=True)
     out = Path(args.out)
     existing = json.loads(out.read_text()) if out.exists() else {}
-    if args.solver:
-        existing.setdefault("mps_dam_break_solvers", {})[args.solver] = {
-            "what": "as mps_dam_break, with this pressure solver", "levels": rows,
-            "numba_threads": numba.get_num_threads()}
-        _write(out, existing)
-        print(f"written {out} (mps_dam_break_solvers.{args.solver})")
-        return 0
     existing["mps_dam_break"] = {
-        "what": "first steps of the MPS dam break from rest, per resolution, the median of `repeats` runs; "
-                "see bench/bench_dam_break.py",
-        "machine": {"cpus": os.cpu_count(), "platform": platform.platform(), "python": platform.python_version()},
-        "numba_threads": numba.get_num_threads(),
-        "levels": rows,
-        "cost_growth_smallest_to_largest": cost[-1] / cost[0] if cost else None,
-        "targets": {
-            "particle_steps_per_second_at_600": 3.0e5,
-            "particle_steps_per_second_at_5k": 4.0e5,
-            "particle_steps_per_second_at_16k": 2.5e5,
-            "cost_growth_1e3_to_1e5_below": 1.5,
-        },
+        "what": (f"the MPS dam break (scenes/dam_break.toml) from the release to {args.window} s at every "
+                 "size, "
+                 "each (size, threads) in its own process, the median of its idle runs; see bench/bench_dam_break.py"),
+        "machine": {"cpus": os.cpu_count(), "cpu_model": cpu_model(), "platform": platform.platform(),
+                    "python": platform.python_version()},
+        "measured_on": time.strftime("%Y-%m-%d"),
+        **s,
     }
     _write(out, existing)
-    print(f"cost per particle-step grows {existing['mps_dam_break']['cost_growth_smallest_to_largest']:.2f}x "
-          f"from {rows[0]['solved_particles']} to {rows[-1]['solved_particles']} particles; written {out}")
+    m = s["measured"]
+    print(f"one thread: cost per particle-step grows {m['cost_growth_1e3_to_1e6'] or float('nan'):.2f}x by size; "
+          f"two threads from 16k: {m['two_thread_speedup_from_16k'] or float('nan'):.2f}x; "
+          f"targets met: {s['targets_met']}")
+    if s["busy_runs"]:
+        print("busy runs (left out where an idle one exists): " + "; ".join(s["busy_runs"]))
+    print(f"written {out}")
     return 0
 
 

@@ -29,22 +29,26 @@ from fishway import atomic_write, best_release_shift, pyplot, read_csv_rows, sav
 from ._sweep import ROOT, RUNAWAY, Case, soundness
 
 _STABLE = "numerics.gradient='cmps'", "numerics.source='error_compensating'", "numerics.laplacian='higher_order'"
+_PLAIN = ("numerics.regularisation=[]",)
+_DS = ("numerics.regularisation=['dynamic_stabilisation']",)
 
 OPTIONS: dict[str, tuple[str, ...]] = {
     "default": (),
-    "cmps": ("numerics.gradient='cmps'",),
-    "hs": ("numerics.source='higher_order'",),
-    "ecs": ("numerics.source='error_compensating'",),
-    "hl": ("numerics.laplacian='higher_order'",),
-    "ds": ("numerics.regularisation=['dynamic_stabilisation']",),
+    "plain": _PLAIN,
+    "cmps": ("numerics.gradient='cmps'", *_PLAIN),
+    "hs": ("numerics.source='higher_order'", *_PLAIN),
+    "ecs": ("numerics.source='error_compensating'", *_PLAIN),
+    "hl": ("numerics.laplacian='higher_order'", *_PLAIN),
     "shifting": ("numerics.regularisation=['shifting']",),
-    "cmps_hs_hl_ecs": _STABLE,
-    "cmps_hs_hl_ecs_gc": (*_STABLE, "numerics.gradient_correction=true"),
-    "cmps_hs_hl_ecs_ds": (*_STABLE, "numerics.regularisation=['dynamic_stabilisation']"),
+    "cmps_hs_hl_ecs": (*_STABLE, *_PLAIN),
+    "cmps_hs_hl_ecs_gc": (*_STABLE, "numerics.gradient_correction=true", *_PLAIN),
+    "cmps_hs_hl_ecs_ds": (*_STABLE, *_DS),
     "cmps_hs_hl_ecs_shifting": (*_STABLE, "numerics.regularisation=['shifting']"),
 }
 """The stabilised MPS family and the combinations people use (ECS contains HS: its source is HS's
-plus the error-compensating terms).  'default' is each case's scene as it stands."""
+plus the error-compensating terms).  'default' is each case's scene as it stands, which regularises
+by DS; 'plain' is the scene without DS (the scenes' numerics before DS became the default), and every
+other option names its own regularisation, so that each differs from 'plain' by what it names alone."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +69,19 @@ class HardCase:
     """A run past this many steps is stopped as a runaway (about 3-6 times what the sound runs take;
     the 5 mm plunging run, twice finer, gets twice)."""
 
+    @property
+    def runaway_speed(self) -> float:
+        """m/s: a run whose fastest particle passes ``RUNAWAY_SPEED`` sqrt(2 g H) is stopped as a runaway."""
+        return RUNAWAY_SPEED * math.sqrt(2 * G * self.depth)
+
+
+RUNAWAY_SPEED = 4.0
+"""The runaway speed in free-fall speeds sqrt(2 g H) from the case's depth scale: 1.4 times the fastest
+sound run's (2.9, the dam break a/20 with shifting; Lobovsky's run-up jet with CMPS 2.8), and passed
+by every blow-up of the suite well before its time step collapsed
+(docs/notes/2026-12-23-stabilised-family-stability.md)."""
+G = 9.81
+"""m/s^2, the free-fall speed's g."""
 
 A = 0.146
 """m, the dam break's column width (scenes/dam_break.toml)."""
@@ -94,7 +111,8 @@ def plan(quick: bool = False, options: tuple[str, ...] | None = None) -> list[Ca
                 sets = (*(quick_sets or hc.sets), *OPTIONS[opt])
                 budget = hc.max_steps * (2 if d0 < min(spacings) else 1)
                 cases.append(Case(hc.name, "mps", hc.scene, d0, end, sets=sets, option=opt, label=hc.name,
-                                  frames=hc.frames and not quick, max_steps=0 if quick else budget))
+                                  frames=hc.frames and not quick, max_steps=0 if quick else budget,
+                                  max_speed=hc.runaway_speed))
     return cases
 
 

@@ -61,6 +61,9 @@ class Case:
     max_steps: int = 0
     """Steps the run may take at most (0: no limit): a run past them is stopped as a runaway (a flow
     gone unstable without blowing up crawls at a tiny time step for hours)."""
+    max_speed: float = 0.0
+    """m/s: a run whose fastest particle passes this at an output time is stopped as a runaway (0: no
+    limit); a blow-up passes it well before its time step collapses."""
 
     @property
     def id(self) -> str:
@@ -185,7 +188,7 @@ def _run_mps(case: Case, folder: Path) -> dict:
             sim = Simulation.resume(run, log=log)
         else:
             sim = Simulation.start(scene, run, force=True, log=log)
-        summary = _run_within(sim, case.max_steps)
+        summary = _run_within(sim, case.max_steps, case.max_speed)
     if summary["status"] != "completed":
         raise RuntimeError(f"MPS run ended {summary['status']}")
     out = {
@@ -218,17 +221,25 @@ def _run_mps(case: Case, folder: Path) -> dict:
 RUNAWAY = "runaway"
 
 
-def _run_within(sim, max_steps: int) -> dict:
-    """``sim.run()``, in twentieths of the run when ``max_steps`` is set, stopped with a RuntimeError
-    naming ``RUNAWAY`` once the steps pass it."""
-    if not max_steps:
+def _run_within(sim, max_steps: int, max_speed: float = 0.0) -> dict:
+    """``sim.run()``, in fortieths of the run when ``max_steps`` or ``max_speed`` is set, stopped with a
+    RuntimeError naming ``RUNAWAY`` once the steps pass ``max_steps`` or an output row's fastest
+    particle passes ``max_speed``."""
+    if not (max_steps or max_speed):
         return sim.run()
     end = sim.scene.run.end_time
+    checked = 0
     while True:
-        summary = sim.run(until=min(sim.t + end / 20, end))
+        # at least one output interval: run() stops at the last output time before ``until``
+        summary = sim.run(until=min(sim.t + max(end / 40, sim.scene.run.output_interval), end))
+        rows, checked = sim.rows[checked:], len(sim.rows)
+        fastest = max((r for r in rows if math.isfinite(r["max_speed"])), key=lambda r: r["max_speed"], default=None)
+        if max_speed and fastest is not None and fastest["max_speed"] > max_speed:
+            raise RuntimeError(f"{RUNAWAY}: the fastest particle at {fastest['max_speed']:.3g} m/s at t = "
+                               f"{fastest['t']:.4g} s, past the case's {max_speed:.3g} m/s")
         if summary["status"] != "running":
             return summary
-        if sim.steps > max_steps:
+        if max_steps and sim.steps > max_steps:
             raise RuntimeError(f"{RUNAWAY}: {sim.steps} steps by t = {sim.t:.4g} s, past the case's {max_steps} "
                                f"(dt {sim._dt_last:.3g} s)")
 

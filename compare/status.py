@@ -174,19 +174,18 @@ def rows(status: dict, bench: dict, bench_fishway: dict, hard: dict | None = Non
                     f"{r['wall_s']:.0f} s", f"{r['target_wall_s']:.0f} s",
                     "met" if r["wall_s"] <= r["target_wall_s"] else "**missed**"))
     db = bench.get("mps_dam_break")
-    if db:
-        levels = {lv["solved_particles"]: lv for lv in db["levels"]}
-        t = db["targets"]
-        picks = [(640, t["particle_steps_per_second_at_600"]), (5968, t["particle_steps_per_second_at_5k"]),
-                 (15056, t["particle_steps_per_second_at_16k"])]
-        got = [(n, levels[n]["particle_steps_per_second"], goal) for n, goal in picks if n in levels]
-        out.append(("dam break speed, particle-steps/s (`make bench`): " + " / ".join(str(n) for n, _, _ in got),
-                    " / ".join(f"{v / 1e3:.0f}k" for _, v, _ in got), " / ".join(f"{g / 1e3:.0f}k" for *_, g in got),
-                    "met" if all(v >= g for _, v, g in got) else "**missed**"))
-        growth = db["cost_growth_smallest_to_largest"]
-        out.append((f"cost per particle-step, {min(levels)} to {max(levels)} particles", f"{growth:.2f}x",
-                    f"< {t['cost_growth_1e3_to_1e5_below']}x",
-                    "met" if growth < t["cost_growth_1e3_to_1e5_below"] else "**missed**"))
+    if db and "measured" in db:
+        m, t, met = db["measured"], db["targets"], db["targets_met"]
+        when = db.get("measured_on", "")
+        verdict = lambda k: "-" if met[k] is None else "met" if met[k] else "**missed**"  # noqa: E731
+        key = "particle_steps_per_second_at_16k_one_thread"
+        out.append((f"dam break speed at 16k particles, one thread, rtol 1e-6 (`make bench`, {when})",
+                    f"{_f(m[key] and m[key] / 1e3, '.0f')}k particle-steps/s", f">= {t[key] / 1e3:.0f}k", verdict(key)))
+        out.append(("cost per particle-step, 1e3 to 1e6 particles, one thread (same simulated window)",
+                    f"{_f(m['cost_growth_1e3_to_1e6'], '.2f')}x", f"<= {t['cost_growth_1e3_to_1e6_at_most']}x",
+                    verdict("cost_growth_1e3_to_1e6")))
+        out.append(("two threads against one, from 16k particles up", f"{_f(m['two_thread_speedup_from_16k'], '.2f')}x",
+                    f">= {t['two_thread_speedup_from_16k_at_least']}x", verdict("two_thread_speedup_from_16k")))
     out += hard_case_rows(hard or {})
     return out
 

@@ -266,9 +266,9 @@ def test_strain_filter_keeps_particle_noise_from_producing_k():
     at 2 s (2026-12-15): 7.1e-4 m^2/s^2 from the raw velocities, 1.1e-4 with the strain of the
     velocity smoothed over 3.1 d0 (0.15 of it); the bound 0.3 leaves 2x room and fails a filter
     that does nothing.  The raw k must exceed its seed value 1e-4 several times over."""
-    noisy = 'numerics.gradient="min_pressure"'
-    raw = _still_pool_k(noisy)
-    filtered = _still_pool_k(noisy, "effects.turbulence.strain_filter=3.1")
+    noisy = ('numerics.gradient="min_pressure"', "numerics.regularisation=[]")  # DS quiets it: raw k 1.9e-4
+    raw = _still_pool_k(*noisy)
+    filtered = _still_pool_k(*noisy, "effects.turbulence.strain_filter=3.1")
     assert raw > 5 * 1.0e-4
     assert filtered < 0.3 * raw
 

@@ -54,7 +54,7 @@ def test_the_improved_sources_are_quieter_than_the_density_source_in_a_still_tan
     _, an = quick_suite
     noise = {r["option"]: r["pressure_noise"] for r in an["cases"] if r["case"] == "still_tank"}
     for option in ("hs", "ecs"):
-        assert noise[option] < IMPROVED_SOURCE_RATIO * noise["default"], noise
+        assert noise[option] < IMPROVED_SOURCE_RATIO * noise["plain"], noise
 
 
 def test_the_suite_writes_its_summary_report_and_the_sensor_files(quick_suite):

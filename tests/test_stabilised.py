@@ -147,11 +147,29 @@ FISHWAY_OPTIONS = [
 ]
 
 
+def _fishway_run(*sets: str) -> Simulation:
+    return Simulation(scene("plunging", "geometry.d0=0.02", "run.end_time=0.3", "run.frames=false", *sets))
+
+
 @pytest.mark.parametrize("key, name", FISHWAY_OPTIONS)
 def test_every_option_runs_in_the_periodic_fishway(key, name):
     """The plunging pool at d0 = 0.02 m, 0.3 s (water over the crest and through the periodic cut):
-    no NaN, nothing lost, every solve converged."""
-    sim = Simulation(scene("plunging", "geometry.d0=0.02", "run.end_time=0.3", "run.frames=false", _set(key, name)))
+    no NaN, nothing lost, every solve converged.  Each option alone: without the scene's DS unless
+    the option is a regulariser (DS holds even the seed's gradient, next test)."""
+    alone = () if key == "numerics.regularisation" else ("numerics.regularisation=[]",)
+    sim = _fishway_run(*alone, _set(key, name))
+    _assert_sound(sim)
+
+
+def test_dynamic_stabilisation_keeps_the_seed_gradient_out_of_the_weir():
+    """The seed's gradient, a strict xfail alone (tensile instability: 2 particles inside the weir
+    by 0.3 s), runs sound with the scene's DS, which pushes every pair closer than 0.8 d0 apart."""
+    sim = _fishway_run("numerics.gradient='seed'")
+    assert sim.scene.numerics.regularisation == ("dynamic_stabilisation",)
+    _assert_sound(sim)
+
+
+def _assert_sound(sim: Simulation) -> None:
     n = sim.n_fluid
     sim.run()
     assert sim.n_fluid == n and np.isfinite(sim.pos).all() and np.isfinite(sim.p).all()

@@ -23,7 +23,9 @@ G, D0 = 9.81, 0.01
 
 
 def _layer(*overrides: str):
-    return scene("still_layer", *SHORT, *overrides)
+    # Without the scene's DS: its threshold (pairs pushed to exactly 0.8 d0) has no derivative where it
+    # leaves them, so a finite-difference Jacobian of a settled layer with it measures that kink.
+    return scene("still_layer", *SHORT, "numerics.regularisation=[]", *overrides)
 
 
 def test_probe_is_neutral_without_gravity():

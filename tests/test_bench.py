@@ -1,0 +1,52 @@
+"""The speed bench's own logic (``make bench`` runs it for real): sizes, the busy-machine test,
+growth taken by size, and one tiny measured run with every recorded field."""
+
+from __future__ import annotations
+
+import pytest
+
+from bench.bench_dam_break import BUSY_CORES, across_for, busy_reason, measure, summarise
+
+
+@pytest.mark.parametrize("solved", [1_000, 10_000, 16_000, 100_000, 1_000_000])
+def test_a_level_has_about_the_asked_particle_count(solved):
+    n = across_for(solved)
+    # 2 n^2 fluid + 28 n wall particles; the rounding of n moves it by at most 4n + 30 (one step of n)
+    assert abs(2 * n * n + 28 * n - solved) <= 4 * n + 30
+
+
+def _run(n, threads, ns, busy=None, wall=1.0):
+    return {"solved_particles": n, "total_particles": n + 100, "threads": threads, "ns_per_particle_step": ns,
+            "ms_per_step": ns * n * 1e-6, "wall_s": wall, "busy": busy, "particle_steps_per_second": 1e9 / ns,
+            "peak_rss_bytes": 1000 * n, "ppe_iterations": [1], "ppe_residuals": [1e-7]}
+
+
+def test_growth_is_taken_by_size_and_busy_runs_are_left_out():
+    runs = [_run(100_000, 1, 1500.0), _run(1_000, 1, 1000.0), _run(10_000, 1, 1200.0),
+            _run(1_000, 1, 9000.0, busy="others"), _run(100_000, 2, 800.0), _run(16_000, 1, 1100.0),
+            _run(16_000, 2, 600.0)]
+    s = summarise(runs)
+    assert s["cost_growth_by_size_one_thread"] == pytest.approx(1.5)  # 1500 / 1000, not in the given order
+    assert s["two_thread_speedup"] == {"16000": pytest.approx(1100 / 600), "100000": pytest.approx(1500 / 800)}
+    assert s["measured"]["two_thread_speedup_from_16k"] == pytest.approx(1100 / 600)
+    assert s["measured"]["particle_steps_per_second_at_16k_one_thread"] == pytest.approx(1e9 / 1100)
+    assert s["targets_met"]["cost_growth_1e3_to_1e6"] is False
+    assert len(s["busy_runs"]) == 1
+    assert s["memory_bytes_per_particle"]["1100-10100"] == pytest.approx(1000)
+
+
+def test_a_run_beside_another_job_is_marked_busy():
+    idle = {"other_processes_cores": 0.02, "cpu_per_thread_wall": 0.99}
+    assert busy_reason(idle) is None
+    assert "other processes" in busy_reason({**idle, "other_processes_cores": BUSY_CORES + 0.5})
+    assert "waited for cores" in busy_reason({**idle, "cpu_per_thread_wall": 0.5})
+
+
+def test_one_tiny_run_records_every_figure():
+    r = measure(6, 1, window=0.004)
+    assert r["steps"] >= 3 and r["threads"] == 1
+    assert len(r["ppe_iterations"]) == len(r["ppe_residuals"]) == r["steps"]
+    assert max(r["ppe_residuals"]) <= 10 * r["ppe_rtol"]  # the solver's own acceptance: 10x rtol for round-off
+    assert r["window_s"][1] == pytest.approx(0.004)
+    assert r["cpu_s"] > 0 and r["wall_s"] > 0 and r["peak_rss_bytes"] > r["rss_after_imports_bytes"] > 0
+    assert 0 < sum(r["time_share"].values()) <= 1.0 + 1e-9
