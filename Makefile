@@ -115,11 +115,12 @@ accuracy-docs:
 	mkdir -p docs/accuracy
 	cp results/accuracy/report.md results/accuracy/*_error_vs_time.png docs/accuracy/
 
-# Benchmarks: dam break at several resolutions -> bench/results.json; the full 24 s fishway runs
+# Benchmarks: the dam break from 1e3 to 1e6 particles on 1 and 2 threads, the same window at each
+# size -> bench/results.json and its table in docs/speed.md; the full 24 s fishway runs
 # -> bench/fishway.json (plunging three times, its median reported: this machine's speed drifts);
 # the interFoam plunging reference at two mesh sizes -> bench/results.json.
 bench: $(STAMP) openfoam
-	$(PY) -m bench.bench_dam_break --out bench/results.json
+	$(PY) -m bench.bench_dam_break --out bench/results.json --docs docs/speed.md
 	$(PY) -m bench.bench_fishway --scenes plunging --repeats 3 --out bench/fishway.json
 	$(PY) -m bench.bench_fishway --scenes streaming --out bench/fishway.json
 	$(PY) -m bench.bench_vof --scene plunging --dx 0.01 0.005 --out bench/results.json

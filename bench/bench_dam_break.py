@@ -37,17 +37,21 @@ A = 0.146
 SIZES = (1_000, 10_000, 16_000, 100_000, 1_000_000)
 """Solved particles (fluid + wall) of the levels, about: the issue's decades and the 16k of the per-core target."""
 THREADS = (1, 2)
-WINDOW_S = 0.02
-"""s of simulated time from the release: the collapse's first 20 ms, dt_max-limited below 1e5
-particles and Courant-limited above (95 steps at 1e6)."""
+WINDOW_S = 0.005
+"""s of simulated time from the release: the collapse's first 5 ms, five dt_max steps at 1e3
+particles; at 1e6 the foot's first jet brings dt down to 45 us within 3 ms (about 60 steps of
+4.7 s on two threads)."""
+MIN_WALL_S = 1.0
+"""s: a level's window is run from a fresh start as many times as fit (at least once), its median
+reported: the small levels' windows take milliseconds."""
 BUSY_CORES = 0.25
 """Cores the other processes may take during a run before it is marked busy: a quarter of a core
 beside a one-thread run is what the shell and the kernel take on an idle machine here (measured
 0.01-0.05), and a second job takes a whole one."""
 CPU_SHARE = 0.9
-"""A run's CPU time below this share of threads x wall time is marked busy: its threads waited
-for cores (a numba pool at rest between parallel regions spins, so an idle-machine run reads
-0.95-1.0 of its threads)."""
+"""A one-thread run whose CPU time is below this share of its wall time is marked busy: it waited
+for a core (idle machine: 1.00).  Not applied to more threads, whose share also falls where the
+step runs serial parts (CG's vector sweeps below 16k rows): 0.89 at 1e3 on two threads, idle."""
 TARGETS = {"particle_steps_per_second_at_16k_one_thread": 8.75e5, "cost_growth_1e3_to_1e6_at_most": 1.3,
            "two_thread_speedup_from_16k_at_least": 1.8}
 """Issue 33: 5x MPS-Basic's 175k particle-steps/s at 16k and rtol 1e-6 on one thread; cost per
@@ -82,35 +86,71 @@ def _busy_seconds() -> float | None:
     return busy / os.sysconf("SC_CLK_TCK")
 
 
+def stream_calibration_ms(repeats: int = 5) -> float:
+    """ms of a fixed memory-bound operation (c = a * b + c over 4M doubles, 96 MB streamed), the median
+    of ``repeats``: the machine's speed at the time of a run, beside it, since this machine's memory
+    speed drifts with what its neighbours run, which no load figure inside it shows."""
+    import numpy as np
+
+    a, b, c = (np.full(4_000_000, v) for v in (1.0, 2.0, 3.0))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        np.multiply(a, b, out=a)
+        np.add(a, c, out=c)
+        times.append(1e3 * (time.perf_counter() - t0))
+    return statistics.median(times)
+
+
 def _rss_bytes() -> int:
     return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
 
-def measure(across: int, threads: int, window: float = WINDOW_S) -> dict:
-    """One run of the window at ``across`` particles across a with ``threads`` numba threads (in
-    this process, whose numba pool must have been started with that many)."""
+def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float = MIN_WALL_S) -> dict:
+    """The window at ``across`` particles across a with ``threads`` numba threads (in this process,
+    whose numba pool must have been started with that many), run from a fresh start as many times
+    as fit in ``min_wall`` seconds (at least once): the run of median wall time, with every run's."""
+    import numba
+
+    numba.set_num_threads(threads)
+    rss_imports = _rss_bytes()
+    runs, spent = [], 0.0
+    # The other processes' CPU over all the windows (builds included, which are this process's own):
+    # /proc/stat counts in clock ticks, too coarse for one window of a few milliseconds.
+    busy0, cpu0, wall0 = _busy_seconds(), time.process_time(), time.perf_counter()
+    while not runs or spent < min_wall:
+        runs.append(_window(across, threads, window))
+        spent += runs[-1]["wall_s"]
+    wall, cpu, busy1 = time.perf_counter() - wall0, time.process_time() - cpu0, _busy_seconds()
+    runs.sort(key=lambda r: r["wall_s"])
+    out = runs[len(runs) // 2]
+    out.update(other_processes_cores=None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall),
+               window_runs=len(runs), window_ms_per_step=[r["ms_per_step"] for r in runs],
+               peak_rss_bytes=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
+               rss_after_imports_bytes=rss_imports)
+    return out
+
+
+def _window(across: int, threads: int, window: float) -> dict:
     import numba
 
     from mps import Simulation, load_scene
 
-    numba.set_num_threads(threads)
-    rss_imports = _rss_bytes()
     scene = load_scene(ROOT / "scenes" / "dam_break.toml", [f"geometry.d0={A / across!r}", "run.frames=false"])
     sim = Simulation(scene)
     sim.step(sim.nominal_dt())  # untimed: compile or cache load, the first neighbour list
     sim.timers.clear()
     start_t, start_steps = sim.t, sim.steps
     iterations, residuals = [], []
+    calibration = stream_calibration_ms()
     load0 = os.getloadavg()
-    busy0, cpu0, wall0 = _busy_seconds(), time.process_time(), time.perf_counter()
+    cpu0, wall0 = time.process_time(), time.perf_counter()
     while sim.t < window * (1 - 1e-9):
         sim.step(min(sim.nominal_dt(), window - sim.t))
         iterations.append(sim.last_solve.iterations)
         residuals.append(sim.last_solve.residual)
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
-    busy1 = _busy_seconds()
-    others = None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall)
     steps = sim.steps - start_steps
     shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
     pr = scene.numerics.pressure
@@ -126,7 +166,6 @@ def measure(across: int, threads: int, window: float = WINDOW_S) -> dict:
         "wall_s": wall,
         "cpu_s": cpu,
         "cpu_per_thread_wall": cpu / (threads * wall),
-        "other_processes_cores": others,
         "load_average_before": load0[0],
         "load_average_after": os.getloadavg()[0],
         "ms_per_step": 1e3 * wall / steps,
@@ -139,8 +178,7 @@ def measure(across: int, threads: int, window: float = WINDOW_S) -> dict:
         "ppe_residuals": residuals,
         "ppe_mean_iterations": statistics.fmean(iterations),
         "ppe_max_residual": max(residuals),
-        "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
-        "rss_after_imports_bytes": rss_imports,
+        "stream_calibration_ms": calibration,
     }
 
 
@@ -149,7 +187,7 @@ def busy_reason(run: dict) -> str | None:
     others = run.get("other_processes_cores")
     if others is not None and others > BUSY_CORES:
         return f"other processes took {others:.2f} cores (more than {BUSY_CORES})"
-    if run["cpu_per_thread_wall"] < CPU_SHARE:
+    if run.get("threads", 1) == 1 and run["cpu_per_thread_wall"] < CPU_SHARE:
         return (f"CPU time {run['cpu_per_thread_wall']:.2f} of threads x wall (below {CPU_SHARE}): "
                 "its threads waited for cores")
     return None
@@ -218,6 +256,63 @@ def summarise(runs: list[dict]) -> dict:
     }
 
 
+TABLE_BEGIN = "<!-- bench table: generated by `python -m bench.bench_dam_break --table` from bench/results.json -->"
+TABLE_END = "<!-- end of bench table -->"
+
+
+def markdown_table(bench: dict) -> str:
+    """docs/speed.md's table of the recorded bench (``mps_dam_break`` of bench/results.json)."""
+    db = bench.get("mps_dam_break", {})
+    if "measured" not in db:
+        return "\n".join([TABLE_BEGIN, "", "(no bench of this form recorded yet: `make bench`)", "", TABLE_END])
+    m, t, met = db["measured"], db["targets"], db["targets_met"]
+    lines = [TABLE_BEGIN, "", f"Measured {db.get('measured_on', '')} on {db['machine']['cpu_model']}, "
+             f"{db['machine']['cpus']} cores; window {db['levels'][0]['window_s'][1]:g} s from the release.", "",
+             "| solved particles | threads | steps | ms/step | particle-steps/s | CPU / (threads x wall) | "
+             "others (cores) | stream (ms) | PPE iterations | PPE max residual | solve / assembly / neighbours | "
+             "peak memory |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
+    fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
+    for r in db["levels"]:
+        sh = r["time_share"]
+        lines.append(
+            f"| {r['solved_particles']:,} | {r['threads']} | {r['steps']} | {r['ms_per_step']:.3g} | "
+            f"{r['particle_steps_per_second'] / 1e3:.0f}k | {r['cpu_per_thread_wall']:.2f} | "
+            f"{fmt(r['other_processes_cores'], '.2f')} | {fmt(r.get('stream_calibration_ms'), '.1f')} | "
+            f"{r['ppe_mean_iterations']:.1f} | {r['ppe_max_residual']:.2g} | "
+            f"{100 * sh.get('ppe_solve', 0):.0f} / {100 * sh.get('ppe_assembly', 0):.0f} / "
+            f"{100 * sh.get('neighbour_search', 0):.0f} % | {r['peak_rss_bytes'] / 2**20:.0f} MiB |")
+    verdict = lambda k: "-" if met[k] is None else "met" if met[k] else "missed"  # noqa: E731
+    k16 = "particle_steps_per_second_at_16k_one_thread"
+    lines += ["", "| target | measured | aim | verdict |", "|---|---:|---:|---|",
+              f"| particle-steps/s at 16k, one thread | {fmt(m[k16] and m[k16] / 1e3, '.0f')}k | "
+              f"{t[k16] / 1e3:.0f}k | {verdict(k16)} |",
+              "| cost per particle-step, largest over smallest, one thread (x) | "
+              f"{fmt(m['cost_growth_1e3_to_1e6'], '.2f')} | "
+              f"<= {t['cost_growth_1e3_to_1e6_at_most']} | {verdict('cost_growth_1e3_to_1e6')} |",
+              "| two threads against one, from 16k up, the least (x) | "
+              f"{fmt(m['two_thread_speedup_from_16k'], '.2f')} | "
+              f">= {t['two_thread_speedup_from_16k_at_least']} | {verdict('two_thread_speedup_from_16k')} |"]
+    mem = db.get("memory_bytes_per_particle", {})
+    if mem:
+        lines += ["", "Memory per particle between sizes (peak resident, one thread): "
+                  + ", ".join(f"{k} particles {v:.0f} B" for k, v in mem.items()) + "."]
+    if db.get("busy_runs"):
+        lines += ["", "Runs marked busy (left out where an idle one exists): " + "; ".join(db["busy_runs"]) + "."]
+    return "\n".join([*lines, "", TABLE_END])
+
+
+def write_table(page: Path, table: str) -> None:
+    """Replace the bench table between ``TABLE_BEGIN`` and ``TABLE_END`` in ``page`` (atomically)."""
+    text = page.read_text()
+    if TABLE_BEGIN not in text or TABLE_END not in text:
+        raise SystemExit(f"{page}: no bench table markers ({TABLE_BEGIN!r} ... {TABLE_END!r})")
+    head, rest = text.split(TABLE_BEGIN, 1)
+    tmp = page.with_suffix(".md.tmp")
+    tmp.write_text(head + table + rest.split(TABLE_END, 1)[1])
+    tmp.replace(page)
+
+
 def _at_least(v, target):
     return None if v is None else v >= target
 
@@ -240,10 +335,19 @@ def main(argv=None) -> int:
                     help="sweeps over the levels, each level's median idle run reported (default 3; one above 2e5)")
     ap.add_argument("--window", type=float, default=WINDOW_S,
                     help=f"simulated seconds from the release (default {WINDOW_S})")
+    ap.add_argument("--table", action="store_true", help="print docs/speed.md's table of the recorded bench (--out)")
+    ap.add_argument("--docs", default=None, metavar="PAGE",
+                    help="after the bench (or with --table), write its table between the markers of PAGE")
     ap.add_argument("--child", nargs=3, metavar=("ACROSS", "THREADS", "WINDOW"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         print(json.dumps(measure(int(args.child[0]), int(args.child[1]), float(args.child[2]))))
+        return 0
+    if args.table:
+        table = markdown_table(json.loads(Path(args.out).read_text()))
+        print(table)
+        if args.docs:
+            write_table(Path(args.docs), table)
         return 0
     levels = sorted({across_for(int(n)) for n in args.sizes})
     runs = []
@@ -252,7 +356,7 @@ def main(argv=None) -> int:
         for across in levels:
             for threads in args.threads:
                 if k and 2 * across * across > 2e5:
-                    continue  # one run of the largest levels: minutes each, and steadier than the small ones
+                    continue  # one run of the largest level: minutes each
                 r = _child(across, threads, args.window)
                 r["busy"] = busy_reason(r)
                 runs.append(r)
@@ -288,7 +392,9 @@ def main(argv=None) -> int:
           f"targets met: {s['targets_met']}")
     if s["busy_runs"]:
         print("busy runs (left out where an idle one exists): " + "; ".join(s["busy_runs"]))
-    print(f"written {out}")
+    if args.docs:
+        write_table(Path(args.docs), markdown_table(existing))
+    print(f"written {out}" + (f" and the table in {args.docs}" if args.docs else ""))
     return 0
 
 

@@ -221,7 +221,7 @@ _NO_AGGREGATES = np.zeros(0, np.int64)
 SYMMETRIC_MATVEC_ROWS = K.SERIAL_VECTOR_ROWS
 """From this many rows (16 384) ``pcg_two_level`` multiplies by the matrix's upper triangle
 (``K.symmetric_matvec_dot``): half the bytes to stream.  Measured on the dam break (2 threads,
-alternating with the full CSR, docs/speed.md): 7 % faster a step at 15k rows, 2 % at 43k, 22-31 %
+alternating with the full CSR, docs/notes/2026-12-speed-history.md): 7 % faster a step at 15k rows, 2 % at 43k, 22-31 %
 at 112k, where the matrix streams from memory; the same at 1 840.  Below the threshold the fishway
 scenes (1.2k-8.7k rows at the sweep's levels) keep the full product, and with it their recorded
 runs bit for bit."""

@@ -39,11 +39,12 @@ def test_a_run_beside_another_job_is_marked_busy():
     idle = {"other_processes_cores": 0.02, "cpu_per_thread_wall": 0.99}
     assert busy_reason(idle) is None
     assert "other processes" in busy_reason({**idle, "other_processes_cores": BUSY_CORES + 0.5})
-    assert "waited for cores" in busy_reason({**idle, "cpu_per_thread_wall": 0.5})
+    assert "waited for cores" in busy_reason({**idle, "threads": 1, "cpu_per_thread_wall": 0.5})
+    assert busy_reason({**idle, "threads": 2, "cpu_per_thread_wall": 0.8}) is None  # serial parts, not a busy machine
 
 
 def test_one_tiny_run_records_every_figure():
-    r = measure(6, 1, window=0.004)
+    r = measure(6, 1, window=0.004, min_wall=0.0)
     assert r["steps"] >= 3 and r["threads"] == 1
     assert len(r["ppe_iterations"]) == len(r["ppe_residuals"]) == r["steps"]
     assert max(r["ppe_residuals"]) <= 10 * r["ppe_rtol"]  # the solver's own acceptance: 10x rtol for round-off

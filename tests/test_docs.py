@@ -26,6 +26,18 @@ def test_readme_is_short_and_its_status_is_generated():
     assert BEGIN + text.split(BEGIN, 1)[1].split(END, 1)[0] + END == current_table()
 
 
+def test_the_speed_page_table_is_the_recorded_bench():
+    """docs/speed.md's bench table is the one ``python -m bench.bench_dam_break --table`` writes from
+    bench/results.json (never typed by hand)."""
+    import json
+
+    from bench.bench_dam_break import TABLE_BEGIN, TABLE_END, markdown_table
+
+    text = (ROOT / "docs" / "speed.md").read_text()
+    table = TABLE_BEGIN + text.split(TABLE_BEGIN, 1)[1].split(TABLE_END, 1)[0] + TABLE_END
+    assert table == markdown_table(json.loads((ROOT / "bench" / "results.json").read_text()))
+
+
 def test_every_documentation_link_points_at_a_file():
     import re
 
