@@ -30,6 +30,8 @@ import sys
 import time
 from pathlib import Path
 
+from fishway import atomic_write
+
 ROOT = Path(__file__).resolve().parent.parent
 
 A = 0.146
@@ -304,25 +306,17 @@ def markdown_table(bench: dict) -> str:
 
 def write_table(page: Path, table: str) -> None:
     """Replace the bench table between ``TABLE_BEGIN`` and ``TABLE_END`` in ``page`` (atomically)."""
+    if not page.is_file():
+        raise SystemExit(f"{page}: no such page for the bench table (--docs)")
     text = page.read_text()
     if TABLE_BEGIN not in text or TABLE_END not in text:
         raise SystemExit(f"{page}: no bench table markers ({TABLE_BEGIN!r} ... {TABLE_END!r})")
     head, rest = text.split(TABLE_BEGIN, 1)
-    tmp = page.with_suffix(".md.tmp")
-    tmp.write_text(head + table + rest.split(TABLE_END, 1)[1])
-    tmp.replace(page)
+    atomic_write(page, head + table + rest.split(TABLE_END, 1)[1])
 
 
 def _at_least(v, target):
     return None if v is None else v >= target
-
-
-def _write(out: Path, data: dict) -> None:
-    """Atomic write of the results file."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    tmp.replace(out)
 
 
 def main(argv=None) -> int:
@@ -344,6 +338,8 @@ def main(argv=None) -> int:
         print(json.dumps(measure(int(args.child[0]), int(args.child[1]), float(args.child[2]))))
         return 0
     if args.table:
+        if not Path(args.out).is_file():
+            raise SystemExit(f"{args.out}: no recorded bench (run the bench first, or give --out)")
         table = markdown_table(json.loads(Path(args.out).read_text()))
         print(table)
         if args.docs:
@@ -385,7 +381,8 @@ def main(argv=None) -> int:
         "measured_on": time.strftime("%Y-%m-%d"),
         **s,
     }
-    _write(out, existing)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(out, json.dumps(existing, indent=2) + "\n")
     m = s["measured"]
     print(f"one thread: cost per particle-step grows {m['cost_growth_1e3_to_1e6'] or float('nan'):.2f}x by size; "
           f"two threads from 16k: {m['two_thread_speedup_from_16k'] or float('nan'):.2f}x; "
