@@ -23,7 +23,7 @@ order rho g H (../shared/notes/mps-method.md); an RMS of half of that would be a
 Measured at these sizes: 0.02-0.2."""
 IMPROVED_SOURCE_RATIO = 0.8
 """HS and ECS against the density source on the still tank: the improved sources bring the noise to a
-few percent of rho g H (Khayyer & Gotoh 2009, 2011); measured here 0.44 of the default's (0.018 against
+few percent of rho g H (Khayyer & Gotoh 2009, 2011); measured here 0.44 of plain's, the scenes without DS (0.018 against
 0.041), the still tank at rest being deterministic (no chaotic spread to allow for)."""
 
 
