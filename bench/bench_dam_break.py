@@ -206,9 +206,24 @@ def _child(across: int, threads: int, window: float) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+def paired_speedup(runs: list[dict]) -> dict[str, float]:
+    """Two threads against one per size as the median over sweeps of each sweep's own ratio (its one-
+    and two-thread runs back to back, both idle): this machine's speed drifts between sweeps by more
+    than the ratio's own spread, so the ratio of two medians taken in different sweeps misleads.
+    Sizes whose runs carry no ``sweep`` (or no idle pair) are left out."""
+    pairs: dict[int, list[float]] = {}
+    by = {(r["solved_particles"], r["threads"], r.get("sweep")): r for r in runs if not r["busy"]}
+    for (n, threads, sweep), r in by.items():
+        other = by.get((n, 2, sweep))
+        if threads == 1 and sweep is not None and other is not None:
+            pairs.setdefault(n, []).append(r["ms_per_step"] / other["ms_per_step"])
+    return {str(n): statistics.median(v) for n, v in sorted(pairs.items())}
+
+
 def summarise(runs: list[dict]) -> dict:
     """The table and the targets from every run: per (size, threads) the median of its idle runs;
-    growth by size over one thread; two threads against one at each size."""
+    growth by size over one thread; two threads against one at each size (``paired_speedup`` where
+    the runs carry their sweep, else the ratio of the two medians)."""
     table = {}
     for r in runs:
         table.setdefault((r["solved_particles"], r["threads"]), []).append(r)
@@ -228,6 +243,7 @@ def summarise(runs: list[dict]) -> dict:
     growth = one[-1]["ns_per_particle_step"] / one[0]["ns_per_particle_step"] if len(one) > 1 else None
     speedup = {str(r["solved_particles"]): r["ms_per_step"] / two[r["solved_particles"]]["ms_per_step"]
                for r in one if r["solved_particles"] in two}
+    speedup.update(paired_speedup(runs))
     near16 = min(one, key=lambda r: abs(math.log(r["solved_particles"] / 16_000)), default=None)
     big = [r for r in one if r["solved_particles"] >= 0.9 * 16_000]
     mem = list(zip(one, one[1:], strict=False))
@@ -355,6 +371,7 @@ def main(argv=None) -> int:
                     continue  # one run of the largest level: minutes each
                 r = _child(across, threads, args.window)
                 r["busy"] = busy_reason(r)
+                r["sweep"] = k
                 runs.append(r)
                 print(f"  sweep {k + 1}/{args.repeats}: {r['solved_particles']:8d} particles, {threads} thread(s): "
                       f"{r['steps']:4d} steps, {r['ms_per_step']:9.2f} ms/step, "

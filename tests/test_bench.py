@@ -35,6 +35,15 @@ def test_growth_is_taken_by_size_and_busy_runs_are_left_out():
     assert s["memory_bytes_per_particle"]["1100-10100"] == pytest.approx(1000)
 
 
+def test_the_two_thread_speed_up_is_taken_within_each_sweep():
+    # sweep 0 fast, sweep 1 slow (the machine drifted): each sweep's own ratio is 2, the medians' is not
+    runs = [{**_run(16_000, 1, 1000.0), "sweep": 0}, {**_run(16_000, 2, 500.0), "sweep": 0},
+            {**_run(16_000, 1, 3000.0), "sweep": 1}, {**_run(16_000, 2, 1500.0), "sweep": 1},
+            {**_run(16_000, 1, 2000.0), "sweep": 2}, {**_run(16_000, 2, 1000.0), "sweep": 2, "busy": "others"}]
+    s = summarise(runs)
+    assert s["two_thread_speedup"]["16000"] == pytest.approx(2.0)
+
+
 def test_a_run_beside_another_job_is_marked_busy():
     idle = {"other_processes_cores": 0.02, "cpu_per_thread_wall": 0.99}
     assert busy_reason(idle) is None
