@@ -119,6 +119,7 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
     runs, spent = [], 0.0
     # The other processes' CPU over all the windows (builds included, which are this process's own):
     # /proc/stat counts in clock ticks, too coarse for one window of a few milliseconds.
+    calibration = stream_calibration_ms()  # once a level: the machine's speed before its windows
     busy0, cpu0, wall0 = _busy_seconds(), time.process_time(), time.perf_counter()
     while not runs or spent < min_wall:
         runs.append(_window(across, threads, window))
@@ -127,7 +128,8 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
     runs.sort(key=lambda r: r["wall_s"])
     out = runs[len(runs) // 2]
     out.update(other_processes_cores=None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall),
-               window_runs=len(runs), window_ms_per_step=[r["ms_per_step"] for r in runs],
+               stream_calibration_ms=calibration, window_runs=len(runs),
+               window_ms_per_step=[r["ms_per_step"] for r in runs],
                peak_rss_bytes=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
                rss_after_imports_bytes=rss_imports)
     return out
@@ -144,7 +146,6 @@ def _window(across: int, threads: int, window: float) -> dict:
     sim.timers.clear()
     start_t, start_steps = sim.t, sim.steps
     iterations, residuals = [], []
-    calibration = stream_calibration_ms()
     load0 = os.getloadavg()
     cpu0, wall0 = time.process_time(), time.perf_counter()
     while sim.t < window * (1 - 1e-9):
@@ -180,7 +181,6 @@ def _window(across: int, threads: int, window: float) -> dict:
         "ppe_residuals": residuals,
         "ppe_mean_iterations": statistics.fmean(iterations),
         "ppe_max_residual": max(residuals),
-        "stream_calibration_ms": calibration,
     }
 
 

@@ -211,7 +211,7 @@ def _strip(path: Path) -> str:
     return "\n".join(line for line in path.read_text().splitlines() if line and not line.startswith("#"))
 
 
-def lobovsky_measures(rows: list[dict], depth: float = 0.3, g: float = 9.81, rho: float = 997.0) -> dict:
+def lobovsky_measures(rows: list[dict], depth: float = 0.3, g: float = G, rho: float = 997.0) -> dict:
     """Each sensor's peak (Pa) and its time (s and t* = t sqrt(g/H)) over the run, the time sensor 2
     first reads above 0.05 rho g H, and sensor 2's history against the measured median (RMS of
     p* - median over t* <= the last sample, and inside the 2.5-97.5 % band's share)."""
