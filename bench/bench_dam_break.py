@@ -36,6 +36,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 A = 0.146
 """m, the column width of scenes/dam_break.toml (a x 2a in a tank 4a x 5a)."""
+G = 9.81
+"""m/s^2, the scene's gravity: the pressure noise is given against rho g 2a, the column's hydrostatic head."""
 SIZES = (1_000, 10_000, 16_000, 100_000, 1_000_000)
 """Solved particles (fluid + wall) of the levels, about: the issue's decades and the 16k of the per-core target."""
 THREADS = (1, 2)
@@ -155,6 +157,7 @@ def _window(across: int, threads: int, window: float) -> dict:
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
     steps = sim.steps - start_steps
+    row = sim.record()  # the window's end, untimed: what the speed must not change
     shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
     pr = scene.numerics.pressure
     return {
@@ -181,6 +184,11 @@ def _window(across: int, threads: int, window: float) -> dict:
         "ppe_residuals": residuals,
         "ppe_mean_iterations": statistics.fmean(iterations),
         "ppe_max_residual": max(residuals),
+        "accuracy_at_window_end": {
+            "front_over_a": row["front_x"] / A,
+            "column_height_over_a": row["column_height"] / A,
+            "pressure_noise_over_rho_g_2a": row["pressure_noise"] / (scene.fluid.density * G * 2 * A),
+        },
     }
 
 
@@ -311,6 +319,12 @@ def markdown_table(bench: dict) -> str:
               "| two threads against one, from 16k up, the least (x) | "
               f"{fmt(m['two_thread_speedup_from_16k'], '.2f')} | "
               f">= {t['two_thread_speedup_from_16k_at_least']} | {verdict('two_thread_speedup_from_16k')} |"]
+    acc = [(r["solved_particles"], r["accuracy_at_window_end"]) for r in db["levels"]
+           if r["threads"] == 1 and "accuracy_at_window_end" in r]
+    if acc:
+        lines += ["", "The flow at the window's end (one thread), what a faster step must not change: "
+                  + "; ".join(f"{n:,} particles: front {a['front_over_a']:.4f} a, column {a['column_height_over_a']:.4f} a, "
+                              f"pressure noise {a['pressure_noise_over_rho_g_2a']:.4f} rho g 2a" for n, a in acc) + "."]
     mem = db.get("memory_bytes_per_particle", {})
     if mem:
         lines += ["", "Memory per particle between sizes (peak resident, one thread): "

@@ -49,13 +49,13 @@ class NeighbourList:
     def _entries(self, pos: np.ndarray):
         n = pos.shape[0]
         if self.periodic_x is None:
-            return pos, np.arange(n, dtype=np.int64), np.zeros(n, np.int8)
+            return pos, np.arange(n, dtype=np.int64), np.zeros(n, np.uint8)
         x0, length = self.periodic_x
         lo = np.nonzero(pos[:, 0] < x0 + self.rc)[0]  # imaged downstream by +xi
         hi = np.nonzero(pos[:, 0] > x0 + length - self.rc)[0]  # imaged upstream by -xi
         entry_pos = np.vstack([pos, pos[lo] + self.images[1], pos[hi] + self.images[2]])
         idx = np.concatenate([np.arange(n), lo, hi]).astype(np.int64)
-        img = np.concatenate([np.zeros(n, np.int8), np.ones(len(lo), np.int8), np.full(len(hi), 2, np.int8)])
+        img = np.concatenate([np.zeros(n, np.uint8), np.ones(len(lo), np.uint8), np.full(len(hi), 2, np.uint8)])
         return np.ascontiguousarray(entry_pos), idx, img
 
     def build(self, pos: np.ndarray) -> None:
@@ -109,9 +109,10 @@ class NeighbourList:
 
     def restore(self, state: dict) -> None:
         self.ref_pos = np.array(state["ref_pos"], float)
-        self.start, self.nbr, self.img = (np.array(state[k]) for k in ("start", "nbr", "img"))
+        kinds = (np.int64, np.uint32, np.uint8)  # unsigned indices: numba indexes them without a wrap-around test
+        self.start, self.nbr, self.img = (np.array(state[k], t) for k, t in zip(("start", "nbr", "img"), kinds, strict=True))
         if "near_start" in state:
-            self.near = tuple(np.array(state[k]) for k in ("near_start", "near_nbr", "near_img"))
+            self.near = tuple(np.array(state[k], t) for k, t in zip(("near_start", "near_nbr", "near_img"), kinds, strict=True))
 
     def update(self, pos: np.ndarray, force: bool = False) -> bool:
         """Rebuild if forced, never built, or a moving particle moved more than skin/2."""

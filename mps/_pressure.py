@@ -38,8 +38,11 @@ def register(name: str):
 
 
 def _matrix(indptr, indices, data) -> sp.csr_matrix:
+    """scipy's CSR of the PPE system, on copies: scipy takes signed indices (the assembly's are
+    unsigned, which numba indexes without a wrap-around test), and pyamg sorts a matrix's rows in
+    place, which on shared data would scramble the caller's arrays."""
     n = len(indptr) - 1
-    return sp.csr_matrix((data, indices, indptr), shape=(n, n))
+    return sp.csr_matrix((data.copy(), indices.astype(np.int32), indptr.copy()), shape=(n, n))
 
 
 def _scipy_cg(a, b, x, rtol, max_iterations, m) -> int:
@@ -59,7 +62,7 @@ class Solver:
     of the rows' particles) and ``d0`` are there for solvers that use geometry; ``reset`` forgets
     any set-up carried between steps (a no-op for stateless solvers)."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
         raise NotImplementedError
 
     def reset(self) -> None:
@@ -148,7 +151,7 @@ class ReusedSetup(Solver):
 class JacobiCG(Solver):
     """Numba CG with a Jacobi preconditioner (threaded matvec and vector updates)."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
         it, _ = K.pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations)
         return it
 
@@ -157,7 +160,7 @@ class JacobiCG(Solver):
 class ScipyCG(Solver):
     """scipy.sparse.linalg.cg with a Jacobi preconditioner: the reference implementation."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
         a = _matrix(indptr, indices, data)
         inv_d = 1.0 / a.diagonal()
         m = spla.LinearOperator(a.shape, matvec=lambda v: inv_d * v)
@@ -168,7 +171,7 @@ class ScipyCG(Solver):
 class Direct(Solver):
     """Sparse LU (SuperLU): exact up to round-off; for tests and small cases."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
         if len(b):
             x[:] = spla.spsolve(_matrix(indptr, indices, data).tocsc(), b)
         return 1
@@ -198,7 +201,7 @@ if pyamg is not None:
             finally:
                 np.random.set_state(saved)
 
-        def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+        def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
             a = _matrix(indptr, indices, data)
             fresh = self.needs_setup(a.shape[0])
             if fresh:
@@ -219,13 +222,12 @@ if pyamg is not None:
 _NO_AGGREGATES = np.zeros(0, np.int64)
 
 SYMMETRIC_MATVEC_ROWS = K.SERIAL_VECTOR_ROWS
-"""From this many rows (16 384) ``pcg_two_level`` multiplies by the matrix's upper triangle
-(``K.symmetric_matvec_dot``): half the bytes to stream.  Measured on the dam break (2 threads,
-alternating with the full CSR, docs/notes/2026-12-speed-history.md): 7 % faster a step at 15k rows, 2 % at 43k, 22-31 %
-at 112k, where the matrix streams from memory; the same at 1 840.  Below the threshold the fishway
-scenes (1.2k-8.7k rows at the sweep's levels) keep the full product, and with it their recorded
-runs bit for bit."""
-_FULL_MATVEC = (np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros(0), np.zeros(0), np.zeros((0, 0)))
+"""Where the caller passes no upper triangle (``upper``), ``pcg_two_level`` extracts one from this
+many rows (16 384) on (``K.csr_upper``) and multiplies by it (``K.symmetric_matvec_dot``): half the
+bytes to stream.  The simulation always passes the assembly's own (``K.assemble_ppe``), float32 and
+free of the extraction's cost: at 16k rows one thread's product takes 0.48 ms against the full
+CSR's 0.63 (docs/notes/2026-12-24-speed.md)."""
+_FULL_MATVEC = (np.zeros(1, np.int64), np.zeros(0, np.uint32), np.zeros(0), np.zeros(0), np.zeros((0, 0)))
 
 
 @register("pcg_two_level")
@@ -271,7 +273,7 @@ class TwoLevelCG(ReusedSetup):
                             np.zeros(0, np.int64), np.zeros(0, np.int64))
         self.set_up(a.shape[0])
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> int:
+    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
         if pos is None:
             return JacobiCG().solve(indptr, indices, data, b, x, rtol, max_iterations)
         n = len(b)
@@ -284,8 +286,10 @@ class TwoLevelCG(ReusedSetup):
         if fresh:
             self._setup(_matrix(indptr, indices, data), pos, d0, unknown)
             agg = np.where(unknown, self.agg, -1)
-        if n >= SYMMETRIC_MATVEC_ROWS:
-            upper = (*K.csr_upper(indptr, indices, data), np.empty((numba.get_num_threads(), n)))
+        if upper is None and n >= SYMMETRIC_MATVEC_ROWS:
+            upper = K.csr_upper(indptr, indices, data)
+        if upper is not None:
+            upper = (*upper, np.empty((numba.get_num_threads(), n)))
         else:
             upper = _FULL_MATVEC
         it = K.pcg_two_level((indptr, indices, data), b, x, inv_diag, agg, self.n_agg, self.factors, self.omega,
@@ -318,13 +322,15 @@ def make_solver(name: str):
     return PRESSURE_SOLVERS[name]()
 
 
-def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None) -> SolveResult:
+def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None,
+                   upper=None) -> SolveResult:
     """Run a solver (instance or registered name) in place on x and check its answer.
 
-    ``pos`` (positions of the rows' particles) and ``d0`` go to solvers that use geometry."""
+    ``pos`` (positions of the rows' particles) and ``d0`` go to solvers that use geometry; ``upper``
+    (A's strict upper triangle and diagonal, ``K.assemble_ppe``'s) to those that multiply by it."""
     if isinstance(solver, str):
         solver = make_solver(solver)
-    it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations, pos=pos, d0=d0)
+    it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations, pos=pos, d0=d0, upper=upper)
     res = K.relative_residual(indptr, indices, data, b, x) if len(b) else 0.0
     # The true residual may exceed the recurrence's by round-off: allow a factor 10 over rtol
     # (a solve that stalls is orders of magnitude above it).

@@ -261,7 +261,7 @@ class Simulation:
             unknown = self.status == K.UNKNOWN
             scale = self._laplacian_sum * self.scene.fluid.density / (2 * c.dim * dt * dt)
             source = self.ppe_source.source(dt)
-            indptr, indices, data, b = K.assemble_ppe(
+            indptr, indices, data, b, upper = K.assemble_ppe(
                 self.pos, self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
                 scale * num.compressibility, self._laplacian,
             )
@@ -270,7 +270,7 @@ class Simulation:
             pr = num.pressure
             try:
                 res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations,
-                                     pos=self.pos[: self.n_solve], d0=self.d0)
+                                     pos=self.pos[: self.n_solve], d0=self.d0, upper=upper)
             except (RuntimeError, ValueError, ArithmeticError) as e:  # e.g. SuperLU: "Factor is exactly singular"
                 raise SimulationError(f"the pressure solve failed at step {self.steps + 1}, t = {self.t:.6g} s "
                                       f"({pr.solver}: {e}); see {BLOW_UP_KEYS} or numerics.pressure.solver") from None

@@ -32,7 +32,7 @@ def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05, squeeze=1.0):
 
 @pytest.mark.parametrize("name", sorted(PRESSURE_SOLVERS))
 def test_solver_matches_direct_solution(name):
-    (indptr, indices, data, b), pos, d0 = ppe_system()
+    (indptr, indices, data, b, _), pos, d0 = ppe_system()
     exact = np.zeros_like(b)
     solve_pressure("direct", indptr, indices, data, b, exact, 1e-10, 10)
     x = np.zeros_like(b)
@@ -44,7 +44,7 @@ def test_solver_matches_direct_solution(name):
 
 @pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
 def test_warm_start_needs_fewer_iterations(name):
-    (indptr, indices, data, b), pos, d0 = ppe_system()
+    (indptr, indices, data, b, _), pos, d0 = ppe_system()
     cold = np.zeros_like(b)
     r_cold = solve_pressure(name, indptr, indices, data, b, cold, 1e-8, 5000, pos=pos, d0=d0)
     warm = cold * (1 + 1e-4)  # the last step's pressure: close to the answer
@@ -54,7 +54,7 @@ def test_warm_start_needs_fewer_iterations(name):
 
 @pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
 def test_unconverged_solve_is_reported(name):
-    (indptr, indices, data, b), pos, d0 = ppe_system()
+    (indptr, indices, data, b, _), pos, d0 = ppe_system()
     x = np.zeros_like(b)
     res = solve_pressure(name, indptr, indices, data, b, x, 1e-12, 1, pos=pos, d0=d0)
     assert not res.converged and res.residual > 1e-11
@@ -66,7 +66,7 @@ def test_two_level_iterations_do_not_grow_with_size(name):
     # sqrt(N) (here n = sqrt N), while the coarse correction keeps the two-level count near constant.
     counts = {}
     for n in (24, 120):
-        (indptr, indices, data, b), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few interior surface flags
+        (indptr, indices, data, b, _), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few interior surface flags
         for solver in ("pcg_jacobi", name):
             x = np.zeros_like(b)
             r = solve_pressure(solver, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
@@ -89,10 +89,10 @@ def test_reused_setup_is_renewed_once_the_iterations_grow(name):
     (s1, pos1), (s2, pos2) = ((ppe_system(n=40, squeeze=q)[:2]) for q in (1.0, 0.98))
     solver = make_solver(name)
     for _ in range(4):
-        assert solve_pressure(solver, *s1, np.zeros_like(s1[3]), 1e-8, 5000, pos=pos1, d0=0.01).converged
-    stale = [solve_pressure(solver, *s2, np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
+        assert solve_pressure(solver, *s1[:4], np.zeros_like(s1[3]), 1e-8, 5000, pos=pos1, d0=0.01).converged
+    stale = [solve_pressure(solver, *s2[:4], np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
              for _ in range(5)]
-    fresh = solve_pressure(make_solver(name), *s2, np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
+    fresh = solve_pressure(make_solver(name), *s2[:4], np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
     assert stale[0] > (1 + solver.growth) * fresh + 1, (stale, fresh)  # the drift costs the stale set-up
     assert solver.setups == 2, (stale, fresh)
     assert stale[3:] == [fresh, fresh], (stale, fresh)  # renewed by the third solve: a fresh set-up's count
@@ -102,7 +102,7 @@ def test_reused_setup_is_renewed_once_the_iterations_grow(name):
 def test_symmetric_matvec_matches_the_full_product(blocks):
     """The PPE matrix is symmetric, so its upper triangle and diagonal carry it whole: the product
     from them agrees with the full CSR one to round-off (a different order of the same sums)."""
-    (indptr, indices, data, b), _, _ = ppe_system(n=30, jitter=0.2)
+    (indptr, indices, data, b, _), _, _ = ppe_system(n=30, jitter=0.2)
     full = np.empty_like(b)
     p = np.random.default_rng(1).normal(size=len(b))
     pap = K._matvec_dot(indptr, indices, data, p, full)
@@ -119,7 +119,7 @@ def test_two_level_solver_gives_the_same_answer_on_the_upper_triangle(monkeypatc
     same pressure within the solve's tolerance, in the same number of iterations or one apart."""
     import mps._pressure as P
 
-    (indptr, indices, data, b), pos, d0 = ppe_system()
+    (indptr, indices, data, b, _), pos, d0 = ppe_system()
     runs = {}
     for rows in (10**9, 0):
         monkeypatch.setattr(P, "SYMMETRIC_MATVEC_ROWS", rows)

@@ -368,7 +368,7 @@ def csr_upper(indptr, indices, data):
         counts[i + 1] = c
         diag[i] = d
     u_ptr = np.cumsum(counts)
-    u_idx = np.empty(u_ptr[-1], np.int32)
+    u_idx = np.empty(u_ptr[-1], np.uint32)
     u_val = np.empty(u_ptr[-1], np.float64)
     for i in prange(n):
         c = u_ptr[i]
@@ -380,6 +380,27 @@ def csr_upper(indptr, indices, data):
     return u_ptr, u_idx, u_val, diag
 
 
+@njit(cache=True)
+def _block_first_row(u_ptr, t, blocks):
+    """The first row of block t of ``blocks``: the blocks hold equal shares of rows plus entries
+    (a wall row has few upper entries, a fluid row many: equal rows left one thread idle)."""
+    n = u_ptr.shape[0] - 1
+    if t == 0:
+        return 0
+    if t >= blocks:
+        return n
+    target = t * (u_ptr[n] + n) // blocks
+    lo = 0
+    hi = n
+    while lo < hi:  # the first row whose entries and rows before it reach the target
+        mid = (lo + hi) // 2
+        if u_ptr[mid] + mid < target:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
 @njit(cache=True, parallel=True)
 def symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, ap, partial):
     """ap = A p from A's strict upper triangle and diagonal (``csr_upper``); returns p.ap.
@@ -389,12 +410,14 @@ def symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, ap, partial):
     the matrix is read once, at half the bytes of ``_matvec_dot``."""
     n = p.shape[0]
     blocks = partial.shape[0]
+    first = np.empty(blocks + 1, np.int64)
+    for t in range(blocks + 1):
+        first[t] = _block_first_row(u_ptr, t, blocks)
     for t in prange(blocks):
         acc = partial[t]
-        lo = t * n // blocks
-        hi = (t + 1) * n // blocks
+        lo = first[t]
         acc[lo:] = 0.0  # a block's rows couple only to columns after them
-        for i in range(lo, hi):
+        for i in range(lo, first[t + 1]):
             pi = p[i]
             s = diag[i] * pi
             for q in range(u_ptr[i], u_ptr[i + 1]):
@@ -404,13 +427,20 @@ def symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, ap, partial):
                 acc[j] += a * pi
             acc[i] += s
     total = 0.0
+    if blocks == 1:
+        acc = partial[0]
+        for i in range(n):
+            ap[i] = acc[i]
+            total += p[i] * acc[i]
+        return total
+    for t in prange(blocks):  # each block of ap: the partials of the blocks at or before it
+        for i in range(first[t], first[t + 1]):
+            v = 0.0
+            for u in range(t + 1):
+                v += partial[u, i]
+            ap[i] = v
     for i in prange(n):
-        v = 0.0
-        for t in range(blocks):
-            if i >= t * n // blocks:
-                v += partial[t, i]
-        ap[i] = v
-        total += p[i] * v
+        total += p[i] * ap[i]
     return total
 
 

@@ -58,8 +58,8 @@ def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
     m = order.shape[0]
     sx = np.empty(m)
     sy = np.empty(m)
-    sidx = np.empty(m, np.int32)
-    simg = np.empty(m, np.int8)
+    sidx = np.empty(m, np.uint32)
+    simg = np.empty(m, np.uint8)
     for s in prange(m):
         e = order[s]
         sx[s] = entry_pos[e, 0]
@@ -69,8 +69,8 @@ def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
     inv_cell = 1.0 / cell
     rc2 = rc * rc
     width = capacity + 1  # a row's slots and one scratch slot (branch-free writes, below)
-    slot_nbr = np.empty(n_rows * width, np.int32)
-    slot_img = np.empty(n_rows * width, np.int8)
+    slot_nbr = np.empty(n_rows * width, np.uint32)
+    slot_img = np.empty(n_rows * width, np.uint8)
     counts = np.zeros(n_rows + 1, np.int64)
     overflow = 0
     for i in prange(n_rows):
@@ -99,8 +99,8 @@ def verlet_list(pos, n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
     if overflow > 0:
         start[-1] = -1
         return start, slot_nbr[:0], slot_img[:0]
-    nbr = np.empty(start[-1], np.int32)
-    img = np.empty(start[-1], np.int8)
+    nbr = np.empty(start[-1], np.uint32)
+    img = np.empty(start[-1], np.uint8)
     for i in prange(n_rows):
         base = i * width
         q = start[i]
@@ -125,8 +125,8 @@ def near_sublist(pos, images, start, nbr, img, n_rows, rc_near):
             c += 1 if dx * dx + dy * dy < rc2 else 0  # a select, not a branch
         counts[i + 1] = c
     near_start = np.cumsum(counts)
-    near_nbr = np.empty(near_start[-1], np.int32)
-    near_img = np.empty(near_start[-1], np.int8)
+    near_nbr = np.empty(near_start[-1], np.uint32)
+    near_img = np.empty(near_start[-1], np.uint8)
     for i in prange(n_rows):
         q = near_start[i]
         for k in range(start[i], start[i + 1]):

@@ -82,54 +82,79 @@ def assemble_ppe(pos, pairs, n_solve, status, source, re_lap, rhs_coeff, diag_sh
     has the row p_i = 0 (identity, decoupled), which lets a preconditioner outlive one step.
     ``laplacian`` 1 takes HL's pair weight 3 re/r^3 within re (Khayyer & Gotoh 2010) for w; the
     caller scales rhs_coeff and diag_shift by its lattice sum (``mps.stages.laplacians``).
+
+    Returns (indptr, indices, data, b, upper): A in CSR, each row its diagonal first, then its
+    couplings in the neighbour list's order; ``upper`` = (u_ptr, u_idx, u_val, diag), A's strict upper
+    triangle in CSR and its diagonal, for ``symmetric_matvec_dot``.  Each pair weight is rounded to
+    single precision (a relative 6e-8, far below the model's own error), so that u_val holds A's
+    couplings exactly in float32: half the bytes of a float64 full row to stream per product.
     """
     images = pairs[0]
     start = pairs[1]
     nbr = pairs[2]
     img = pairs[3]
-    # One pass: row i goes into its own slots (at most its Verlet neighbours + the diagonal, at
-    # start[i] + i), then the rows are packed.
-    slot_idx = np.empty(start[n_solve] + n_solve, np.int32)
-    slot_val = np.empty(start[n_solve] + n_solve, np.float64)
+    # Two passes: each pair's coupling weight into a slot of its own (no dependence between pairs:
+    # the sqrt and division pipeline), then the rows packed.  One pass writing the couplings
+    # compactly chained every pair on the one before it: 3x slower (measured at 16k particles).
+    coupling = np.empty(start[n_solve], np.float32)
+    diagonal = np.empty(n_solve, np.float64)
     counts = np.zeros(n_solve + 1, np.int64)
+    upper_counts = np.zeros(n_solve + 1, np.int64)
     b = np.zeros(n_solve, np.float64)
+    last = np.uint32(n_solve - 1)
     for i in prange(n_solve):
-        q0 = start[i] + i
-        slot_idx[q0] = i
         if status[i] != UNKNOWN:
-            slot_val[q0] = 1.0
             counts[i + 1] = 1
+            diagonal[i] = 1.0
             continue
-        q = q0 + 1
         xi = pos[i, 0]
         yi = pos[i, 1]
         diag = 0.0
+        c = 1
+        cu = 0
         for k in range(start[i], start[i + 1]):
-            # Branch-free (``weight_r2``): every pair is written to the next slot, which only
-            # advances for a coupling (w > 0 to an unknown).
             j = nbr[k]
-            jj = min(j, n_solve - 1)  # a dummy's status is never read: its weight is zeroed
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
-            st = status[jj]
+            st = status[min(j, last)]  # a dummy's status is never read: its weight is zeroed
             r2 = dx * dx + dy * dy
             if laplacian == 0:
                 w = weight_r2(r2, re_lap)
             else:
                 w = _higher_order_weight(r2, re_lap)
             w *= 1.0 if (j < n_solve) & (st != INACTIVE) else 0.0
-            diag += w
-            slot_idx[q] = j
-            slot_val[q] = -w
-            q += 1 if (w > 0.0) & (st == UNKNOWN) else 0
-        slot_val[q0] = diag + diag_shift
-        counts[i + 1] = q - q0
+            w32 = np.float32(w)
+            diag += np.float64(w32)
+            w32 = w32 if st == UNKNOWN else np.float32(0.0)
+            coupling[k] = w32
+            c += 1 if w32 > 0.0 else 0
+            cu += 1 if (w32 > 0.0) & (j > i) else 0
+        diagonal[i] = diag + diag_shift
+        counts[i + 1] = c
+        upper_counts[i + 1] = cu
         b[i] = rhs_coeff * source[i]
     indptr = np.cumsum(counts)
-    indices = np.empty(indptr[-1], np.int32)
+    u_ptr = np.cumsum(upper_counts)
+    indices = np.empty(indptr[-1], np.uint32)
     data = np.empty(indptr[-1], np.float64)
+    u_idx = np.empty(u_ptr[-1], np.uint32)
+    u_val = np.empty(u_ptr[-1], np.float32)
     for i in prange(n_solve):
-        q0 = start[i] + i
-        for c in range(indptr[i + 1] - indptr[i]):
-            indices[indptr[i] + c] = slot_idx[q0 + c]
-            data[indptr[i] + c] = slot_val[q0 + c]
-    return indptr, indices, data, b
+        q = indptr[i]
+        indices[q] = i
+        data[q] = diagonal[i]
+        if status[i] != UNKNOWN:
+            continue  # an identity row: its pairs' slots were never written
+        q += 1
+        u = u_ptr[i]
+        for k in range(start[i], start[i + 1]):
+            w32 = coupling[k]
+            if w32 > 0.0:
+                j = nbr[k]
+                indices[q] = j
+                data[q] = -np.float64(w32)
+                q += 1
+                if j > i:
+                    u_idx[u] = j
+                    u_val[u] = -w32
+                    u += 1
+    return indptr, indices, data, b, (u_ptr, u_idx, u_val, diagonal)

@@ -31,7 +31,20 @@ def weight_r2(r2, re):
     beyond re in no predictable order: a branch on r2 < re^2 is mispredicted so often that
     computing the weight of every pair (0 beyond re) is 1.4x faster (measured on the streaming
     pool's neighbour sweeps)."""
-    return max(re / np.sqrt(max(r2, (_R_FLOOR * re) ** 2)) - 1.0, 0.0)
+    return max(re / floored_sqrt(r2, (_R_FLOOR * re) ** 2) - 1.0, 0.0)
+
+
+_TINY = 1e-300
+"""A literal floor under every square root of a pair loop: it proves the argument non-negative, so
+LLVM emits a vector square root (no libm call that could set errno); without it the loops stay
+scalar, 3x slower (measured on the Laplacian-radius sweeps at 16k particles).  It changes nothing:
+every distance floor is far above it."""
+
+
+@njit(cache=True, inline="always")
+def floored_sqrt(r2, floor2):
+    """sqrt(max(r2, floor2)) in a form the pair loops vectorise (``_TINY``)."""
+    return np.sqrt(max(max(r2, floor2), _TINY))
 
 
 @njit(cache=True)
