@@ -323,8 +323,9 @@ def markdown_table(bench: dict) -> str:
            if r["threads"] == 1 and "accuracy_at_window_end" in r]
     if acc:
         lines += ["", "The flow at the window's end (one thread), what a faster step must not change: "
-                  + "; ".join(f"{n:,} particles: front {a['front_over_a']:.4f} a, column {a['column_height_over_a']:.4f} a, "
-                              f"pressure noise {a['pressure_noise_over_rho_g_2a']:.4f} rho g 2a" for n, a in acc) + "."]
+                  + "; ".join(f"{n:,} particles: front {a['front_over_a']:.4f} a, column "
+                              f"{a['column_height_over_a']:.4f} a, pressure noise "
+                              f"{a['pressure_noise_over_rho_g_2a']:.4f} rho g 2a" for n, a in acc) + "."]
     mem = db.get("memory_bytes_per_particle", {})
     if mem:
         lines += ["", "Memory per particle between sizes (peak resident, one thread): "

@@ -109,10 +109,10 @@ class NeighbourList:
 
     def restore(self, state: dict) -> None:
         self.ref_pos = np.array(state["ref_pos"], float)
-        kinds = (np.int64, np.uint32, np.uint8)  # unsigned indices: numba indexes them without a wrap-around test
-        self.start, self.nbr, self.img = (np.array(state[k], t) for k, t in zip(("start", "nbr", "img"), kinds, strict=True))
+        kinds = {"start": np.int64, "nbr": np.uint32, "img": np.uint8}  # unsigned: no wrap-around test in numba
+        self.start, self.nbr, self.img = (np.array(state[k], t) for k, t in kinds.items())
         if "near_start" in state:
-            self.near = tuple(np.array(state[k], t) for k, t in zip(("near_start", "near_nbr", "near_img"), kinds, strict=True))
+            self.near = tuple(np.array(state[f"near_{k}"], t) for k, t in kinds.items())
 
     def update(self, pos: np.ndarray, force: bool = False) -> bool:
         """Rebuild if forced, never built, or a moving particle moved more than skin/2."""

@@ -66,7 +66,7 @@ def test_two_level_iterations_do_not_grow_with_size(name):
     # sqrt(N) (here n = sqrt N), while the coarse correction keeps the two-level count near constant.
     counts = {}
     for n in (24, 120):
-        (indptr, indices, data, b, _), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few interior surface flags
+        (indptr, indices, data, b, _), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few surface flags inside
         for solver in ("pcg_jacobi", name):
             x = np.zeros_like(b)
             r = solve_pressure(solver, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
