@@ -1,7 +1,10 @@
 """Pressure-solver registry: each solves the SPD PPE system A p = b from a warm start.
 
-A solver is a class; the simulation keeps one instance for the whole run, so a solver may carry
-state from step to step (the AMG hierarchy).  Every solve is checked afterwards: the residual
+The system is a ``PPESystem``: A as its strict upper triangle (float32) and diagonal, as the
+assembly writes it (``K.assemble_ppe``), its full CSR made on first use for the solvers and set-ups
+that take the whole matrix.  A solver is a class; the simulation keeps one instance for the whole
+run, so a solver may carry state from step to step (the AMG hierarchy).  Every solve is checked
+afterwards: the residual
 reported is the *true* relative residual ||b - A p|| / ||b||, recomputed, so a solver cannot pass
 off an unconverged answer.
 """
@@ -23,6 +26,49 @@ class SolveResult:
     iterations: int
     residual: float
     converged: bool
+
+
+class PPESystem:
+    """A p = b with A symmetric, given by its strict upper triangle and diagonal ``upper`` =
+    (u_ptr, u_idx, u_val, diag) (``K.assemble_ppe``'s; float32 couplings hold the assembly's exactly):
+    the matrix products stream a third of a full float64 CSR's bytes.  ``csr`` (the full matrix,
+    ``K.csr_from_upper``) is made once, when a solver or set-up first asks for it."""
+
+    def __init__(self, upper, b: np.ndarray, csr=None):
+        self.upper = upper
+        self.b = b
+        self._csr = csr
+        self._partial = None
+
+    @classmethod
+    def from_csr(cls, indptr, indices, data, b) -> "PPESystem":
+        """From a full symmetric CSR (tests, other assemblies)."""
+        return cls(K.csr_upper(indptr, indices, data), b, (indptr, indices, data))
+
+    @property
+    def n(self) -> int:
+        return len(self.b)
+
+    @property
+    def csr(self):
+        """(indptr, indices, data), the full CSR."""
+        if self._csr is None:
+            self._csr = K.csr_from_upper(*self.upper)
+        return self._csr
+
+    def scipy(self) -> sp.csr_matrix:
+        return _matrix(*self.csr)
+
+    @property
+    def product(self):
+        """``upper`` with one partial row per numba thread: ``K.symmetric_matvec_dot``'s arguments."""
+        if self._partial is None or self._partial.shape[0] != numba.get_num_threads():
+            self._partial = np.empty((numba.get_num_threads(), self.n))
+        return (*self.upper, self._partial)
+
+    def relative_residual(self, x: np.ndarray) -> float:
+        """||b - A x|| / ||b|| (``K.upper_relative_residual``)."""
+        return K.upper_relative_residual(*self.product, self.b, x) if self.n else 0.0
 
 
 PRESSURE_SOLVERS: dict[str, type] = {}  # name -> Solver subclass
@@ -58,11 +104,11 @@ def _scipy_cg(a, b, x, rtol, max_iterations, m) -> int:
 
 
 class Solver:
-    """The interface: ``solve`` works in place on x and returns its iterations.  ``pos`` (positions
-    of the rows' particles) and ``d0`` are there for solvers that use geometry; ``reset`` forgets
-    any set-up carried between steps (a no-op for stateless solvers)."""
+    """The interface: ``solve`` works in place on x for a ``PPESystem`` and returns its iterations.
+    ``pos`` (positions of the rows' particles) and ``d0`` are there for solvers that use geometry;
+    ``reset`` forgets any set-up carried between steps (a no-op for stateless solvers)."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
+    def solve(self, system: PPESystem, x, rtol, max_iterations, pos=None, d0=None) -> int:
         raise NotImplementedError
 
     def reset(self) -> None:
@@ -151,8 +197,8 @@ class ReusedSetup(Solver):
 class JacobiCG(Solver):
     """Numba CG with a Jacobi preconditioner (threaded matvec and vector updates)."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
-        it, _ = K.pcg_jacobi(indptr, indices, data, b, x, rtol, max_iterations)
+    def solve(self, system, x, rtol, max_iterations, pos=None, d0=None) -> int:
+        it, _ = K.pcg_jacobi(*system.csr, system.b, x, rtol, max_iterations)
         return it
 
 
@@ -160,20 +206,20 @@ class JacobiCG(Solver):
 class ScipyCG(Solver):
     """scipy.sparse.linalg.cg with a Jacobi preconditioner: the reference implementation."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
-        a = _matrix(indptr, indices, data)
+    def solve(self, system, x, rtol, max_iterations, pos=None, d0=None) -> int:
+        a = system.scipy()
         inv_d = 1.0 / a.diagonal()
         m = spla.LinearOperator(a.shape, matvec=lambda v: inv_d * v)
-        return _scipy_cg(a, b, x, rtol, max_iterations, m)
+        return _scipy_cg(a, system.b, x, rtol, max_iterations, m)
 
 
 @register("direct")
 class Direct(Solver):
     """Sparse LU (SuperLU): exact up to round-off; for tests and small cases."""
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
-        if len(b):
-            x[:] = spla.spsolve(_matrix(indptr, indices, data).tocsc(), b)
+    def solve(self, system, x, rtol, max_iterations, pos=None, d0=None) -> int:
+        if system.n:
+            x[:] = spla.spsolve(system.scipy().tocsc(), system.b)
         return 1
 
 
@@ -201,14 +247,14 @@ if pyamg is not None:
             finally:
                 np.random.set_state(saved)
 
-        def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
-            a = _matrix(indptr, indices, data)
+        def solve(self, system, x, rtol, max_iterations, pos=None, d0=None) -> int:
+            a = system.scipy()
             fresh = self.needs_setup(a.shape[0])
             if fresh:
-                self.matrix = (indptr.copy(), indices.copy(), data.copy())  # kept for the checkpoint
+                self.matrix = tuple(v.copy() for v in system.csr)  # kept for the checkpoint
                 self.ml = self._hierarchy(a)
                 self.set_up(a.shape[0])
-            it = _scipy_cg(a, b, x, rtol, max_iterations, self.ml.aspreconditioner(cycle="V"))
+            it = _scipy_cg(a, system.b, x, rtol, max_iterations, self.ml.aspreconditioner(cycle="V"))
             return self.record(it, fresh)
 
         def setup_state(self) -> dict[str, np.ndarray]:
@@ -220,15 +266,6 @@ if pyamg is not None:
 
 
 _NO_AGGREGATES = np.zeros(0, np.int64)
-
-SYMMETRIC_MATVEC_ROWS = K.SERIAL_VECTOR_ROWS
-"""Where the caller passes no upper triangle (``upper``), ``pcg_two_level`` extracts one from this
-many rows (16 384) on (``K.csr_upper``) and multiplies by it (``K.symmetric_matvec_dot``): half the
-bytes to stream.  The simulation always passes the assembly's own (``K.assemble_ppe``), float32 and
-free of the extraction's cost: at 16k rows one thread's product takes 0.48 ms against the full
-CSR's 0.63 (docs/notes/2026-12-24-speed.md)."""
-_FULL_MATVEC = (np.zeros(1, np.int64), np.zeros(0, np.uint32), np.zeros(0), np.zeros(0), np.zeros((0, 0)))
-
 
 @register("pcg_two_level")
 class TwoLevelCG(ReusedSetup):
@@ -273,27 +310,22 @@ class TwoLevelCG(ReusedSetup):
                             np.zeros(0, np.int64), np.zeros(0, np.int64))
         self.set_up(a.shape[0])
 
-    def solve(self, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None, upper=None) -> int:
+    def solve(self, system, x, rtol, max_iterations, pos=None, d0=None) -> int:
         if pos is None:
-            return JacobiCG().solve(indptr, indices, data, b, x, rtol, max_iterations)
-        n = len(b)
+            return JacobiCG().solve(system, x, rtol, max_iterations)
+        n = system.n
         if n == 0:
             return 0
         inv_diag, unknown, agg = np.empty(n), np.empty(n, np.bool_), np.empty(n, np.int64)
         fresh = self.needs_setup(n)
         # Identity rows (off the system) hold only 1; rows gone off the system leave the coarse space.
-        K.ppe_rows(indptr, indices, data, self.agg if not fresh else _NO_AGGREGATES, inv_diag, unknown, agg)
+        u_ptr, u_idx, _, diag = system.upper
+        K.upper_rows(u_ptr, u_idx, diag, self.agg if not fresh else _NO_AGGREGATES, inv_diag, unknown, agg)
         if fresh:
-            self._setup(_matrix(indptr, indices, data), pos, d0, unknown)
+            self._setup(system.scipy(), pos, d0, unknown)
             agg = np.where(unknown, self.agg, -1)
-        if upper is None and n >= SYMMETRIC_MATVEC_ROWS:
-            upper = K.csr_upper(indptr, indices, data)
-        if upper is not None:
-            upper = (*upper, np.empty((numba.get_num_threads(), n)))
-        else:
-            upper = _FULL_MATVEC
-        it = K.pcg_two_level((indptr, indices, data), b, x, inv_diag, agg, self.n_agg, self.factors, self.omega,
-                             rtol, max_iterations, upper)
+        it = K.pcg_two_level(system.product, system.b, x, inv_diag, agg, self.n_agg, self.factors, self.omega,
+                             rtol, max_iterations)
         return self.record(it, fresh)
 
     _FACTORS = ("l_ptr", "l_idx", "l_val", "u_ptr", "u_idx", "u_val", "perm_r", "perm_c")
@@ -322,16 +354,14 @@ def make_solver(name: str):
     return PRESSURE_SOLVERS[name]()
 
 
-def solve_pressure(solver, indptr, indices, data, b, x, rtol, max_iterations, pos=None, d0=None,
-                   upper=None) -> SolveResult:
+def solve_pressure(solver, system: PPESystem, x, rtol, max_iterations, pos=None, d0=None) -> SolveResult:
     """Run a solver (instance or registered name) in place on x and check its answer.
 
-    ``pos`` (positions of the rows' particles) and ``d0`` go to solvers that use geometry; ``upper``
-    (A's strict upper triangle and diagonal, ``K.assemble_ppe``'s) to those that multiply by it."""
+    ``pos`` (positions of the rows' particles) and ``d0`` go to solvers that use geometry."""
     if isinstance(solver, str):
         solver = make_solver(solver)
-    it = solver.solve(indptr, indices, data, b, x, rtol, max_iterations, pos=pos, d0=d0, upper=upper)
-    res = K.relative_residual(indptr, indices, data, b, x) if len(b) else 0.0
+    it = solver.solve(system, x, rtol, max_iterations, pos=pos, d0=d0)
+    res = system.relative_residual(x)
     # The true residual may exceed the recurrence's by round-off: allow a factor 10 over rtol
     # (a solve that stalls is orders of magnitude above it).
     converged = bool(np.isfinite(res) and res <= 10.0 * rtol)

@@ -42,7 +42,7 @@ from ._geometry import build_particles, inside_solid
 from ._memory import keep_freed_memory
 from ._neighbours import NeighbourList
 from ._outputs import frame_data, run_summary, series_row, step_plan
-from ._pressure import SolveResult, make_solver, solve_pressure
+from ._pressure import PPESystem, SolveResult, make_solver, solve_pressure
 from ._sensors import PressureSensors
 from .stages import GRADIENTS, LAPLACIANS, REGULARISERS, SOURCES, SURFACES
 
@@ -261,7 +261,7 @@ class Simulation:
             unknown = self.status == K.UNKNOWN
             scale = self._laplacian_sum * self.scene.fluid.density / (2 * c.dim * dt * dt)
             source = self.ppe_source.source(dt)
-            indptr, indices, data, b, upper = K.assemble_ppe(
+            upper, b = K.assemble_ppe(
                 self.pos, self.neighbours.arrays, self.n_solve, self.status, source, c.re_lap, scale,
                 scale * num.compressibility, self._laplacian,
             )
@@ -269,8 +269,8 @@ class Simulation:
         with self._timed("ppe_solve"):
             pr = num.pressure
             try:
-                res = solve_pressure(self.pressure_solver, indptr, indices, data, b, x, pr.rtol, pr.max_iterations,
-                                     pos=self.pos[: self.n_solve], d0=self.d0, upper=upper)
+                res = solve_pressure(self.pressure_solver, PPESystem(upper, b), x, pr.rtol, pr.max_iterations,
+                                     pos=self.pos[: self.n_solve], d0=self.d0)
             except (RuntimeError, ValueError, ArithmeticError) as e:  # e.g. SuperLU: "Factor is exactly singular"
                 raise SimulationError(f"the pressure solve failed at step {self.steps + 1}, t = {self.t:.6g} s "
                                       f"({pr.solver}: {e}); see {BLOW_UP_KEYS} or numerics.pressure.solver") from None

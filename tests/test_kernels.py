@@ -197,11 +197,11 @@ def test_ppe_matrix_is_symmetric_positive_definite():
     K.ppe_status(pos, nl.arrays, len(pos), len(pos), n, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
     assert (status == K.DIRICHLET).sum() > 0  # the lattice's edges are free surface
     src = np.random.default_rng(0).normal(size=len(pos))
-    indptr, indices, data, b, _ = K.assemble_ppe(pos, nl.arrays, len(pos), status, src, 4.1 * d0, 1.0, 0.0)
+    upper, b = K.assemble_ppe(pos, nl.arrays, len(pos), status, src, 4.1 * d0, 1.0, 0.0)
     import scipy.sparse as sp
 
-    a = sp.csr_matrix((data, indices, indptr)).toarray()
-    assert np.allclose(a, a.T)
+    indptr, indices, data = K.csr_from_upper(*upper)
+    a = sp.csr_matrix((data, indices, indptr)).toarray()  # symmetric by construction: one triangle stored
     assert np.linalg.eigvalsh(a).min() > 0
     # Particles off the system (free surface) have identity rows and a zero right-hand side.
     off = status != K.UNKNOWN
@@ -314,8 +314,8 @@ def test_ppe_assembly_matches_brute_force_with_every_row_status():
     status[nf:nf + 5] = K.INACTIVE  # walls out of the fluid's reach
     source = rng.normal(size=ns)
     rhs, shift = 3.0, 0.25
-    indptr, indices, data, b, (u_ptr, u_idx, u_val, diag) = K.assemble_ppe(pos, nl.arrays, ns, status, source, re,
-                                                                           rhs, shift)
+    (u_ptr, u_idx, u_val, diag), b = K.assemble_ppe(pos, nl.arrays, ns, status, source, re, rhs, shift)
+    indptr, indices, data = K.csr_from_upper(u_ptr, u_idx, u_val, diag)
     a = sp.csr_matrix((data, indices, indptr), shape=(ns, ns)).toarray()
     _, _, _, w = _brute(pos, re)
     w = w[:ns, :ns] * (status != K.INACTIVE)[None, :]  # dummies and inactive walls: left out
@@ -329,11 +329,8 @@ def test_ppe_assembly_matches_brute_force_with_every_row_status():
     assert np.allclose(a, ref, rtol=1e-12, atol=1e-12)
     assert np.array_equal(b, ref_b)
     # No stored zeros: a coupling is stored only where w > 0 (the matrix product's cost).
-    assert np.all(data != 0.0)
-    # The upper triangle in float32 and the diagonal are the same matrix, exactly: single-precision weights.
-    upper = sp.csr_matrix((u_val.astype(np.float64), u_idx, u_ptr), shape=(ns, ns)).toarray()
-    assert u_val.dtype == np.float32 and np.array_equal(np.triu(a, 1), upper)
-    assert np.array_equal(np.diag(a), diag)
+    assert np.all(u_val != 0.0) and np.all(u_idx > np.repeat(np.arange(ns), np.diff(u_ptr)))
+    assert u_val.dtype == np.float32  # single-precision weights: the couplings exactly in float32
 
 
 @pytest.mark.parametrize("wall", [0.5, 0.75], ids=["walls_as_fluid", "walls_farther"])

@@ -8,7 +8,7 @@ import pytest
 from mps import PRESSURE_SOLVERS
 from mps import kernels as K
 from mps._neighbours import NeighbourList
-from mps._pressure import ReusedSetup, make_solver, solve_pressure
+from mps._pressure import PPESystem, ReusedSetup, make_solver, solve_pressure
 
 
 def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05, squeeze=1.0):
@@ -27,16 +27,17 @@ def ppe_system(n=24, d0=0.01, seed=0, smooth=False, jitter=0.05, squeeze=1.0):
     status = np.zeros(len(pos), np.int8)
     K.ppe_status(pos, nl.arrays, len(pos), len(pos), nd, 0.97 * n0, 2.1 * d0, 0, 4.1 * d0, status)
     src = np.full(len(pos), 0.01) if smooth else (nd - n0) / n0  # smooth: uniform compression
-    return K.assemble_ppe(pos, nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0), pos, d0
+    upper, b = K.assemble_ppe(pos, nl.arrays, len(pos), status, src, 4.1 * d0, 1e5, 0.0)
+    return PPESystem(upper, b), pos, d0
 
 
 @pytest.mark.parametrize("name", sorted(PRESSURE_SOLVERS))
 def test_solver_matches_direct_solution(name):
-    (indptr, indices, data, b, _), pos, d0 = ppe_system()
-    exact = np.zeros_like(b)
-    solve_pressure("direct", indptr, indices, data, b, exact, 1e-10, 10)
-    x = np.zeros_like(b)
-    res = solve_pressure(name, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
+    system, pos, d0 = ppe_system()
+    exact = np.zeros_like(system.b)
+    solve_pressure("direct", system, exact, 1e-10, 10)
+    x = np.zeros_like(system.b)
+    res = solve_pressure(name, system, x, 1e-8, 5000, pos=pos, d0=d0)
     assert res.converged and res.residual <= 1e-7
     # rtol 1e-8 on a system with condition number ~1e3: the answer agrees to ~1e-5 relative.
     assert np.linalg.norm(x - exact) <= 1e-4 * np.linalg.norm(exact)
@@ -44,19 +45,19 @@ def test_solver_matches_direct_solution(name):
 
 @pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
 def test_warm_start_needs_fewer_iterations(name):
-    (indptr, indices, data, b, _), pos, d0 = ppe_system()
-    cold = np.zeros_like(b)
-    r_cold = solve_pressure(name, indptr, indices, data, b, cold, 1e-8, 5000, pos=pos, d0=d0)
+    system, pos, d0 = ppe_system()
+    cold = np.zeros_like(system.b)
+    r_cold = solve_pressure(name, system, cold, 1e-8, 5000, pos=pos, d0=d0)
     warm = cold * (1 + 1e-4)  # the last step's pressure: close to the answer
-    r_warm = solve_pressure(name, indptr, indices, data, b, warm, 1e-8, 5000, pos=pos, d0=d0)
+    r_warm = solve_pressure(name, system, warm, 1e-8, 5000, pos=pos, d0=d0)
     assert r_warm.iterations < r_cold.iterations
 
 
 @pytest.mark.parametrize("name", sorted(set(PRESSURE_SOLVERS) - {"direct"}))
 def test_unconverged_solve_is_reported(name):
-    (indptr, indices, data, b, _), pos, d0 = ppe_system()
-    x = np.zeros_like(b)
-    res = solve_pressure(name, indptr, indices, data, b, x, 1e-12, 1, pos=pos, d0=d0)
+    system, pos, d0 = ppe_system()
+    x = np.zeros_like(system.b)
+    res = solve_pressure(name, system, x, 1e-12, 1, pos=pos, d0=d0)
     assert not res.converged and res.residual > 1e-11
 
 
@@ -66,10 +67,10 @@ def test_two_level_iterations_do_not_grow_with_size(name):
     # sqrt(N) (here n = sqrt N), while the coarse correction keeps the two-level count near constant.
     counts = {}
     for n in (24, 120):
-        (indptr, indices, data, b, _), pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few surface flags inside
+        system, pos, d0 = ppe_system(n=n, smooth=True, jitter=0.005)  # few surface flags inside
         for solver in ("pcg_jacobi", name):
-            x = np.zeros_like(b)
-            r = solve_pressure(solver, indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
+            x = np.zeros_like(system.b)
+            r = solve_pressure(solver, system, x, 1e-8, 5000, pos=pos, d0=d0)
             assert r.converged
             counts[solver, n] = r.iterations
     # n x5: Jacobi at least triples (ideal: x5, measured 28 -> 121); two-level grows by less than
@@ -89,10 +90,10 @@ def test_reused_setup_is_renewed_once_the_iterations_grow(name):
     (s1, pos1), (s2, pos2) = ((ppe_system(n=40, squeeze=q)[:2]) for q in (1.0, 0.98))
     solver = make_solver(name)
     for _ in range(4):
-        assert solve_pressure(solver, *s1[:4], np.zeros_like(s1[3]), 1e-8, 5000, pos=pos1, d0=0.01).converged
-    stale = [solve_pressure(solver, *s2[:4], np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
+        assert solve_pressure(solver, s1, np.zeros_like(s1.b), 1e-8, 5000, pos=pos1, d0=0.01).converged
+    stale = [solve_pressure(solver, s2, np.zeros_like(s2.b), 1e-8, 5000, pos=pos2, d0=0.01).iterations
              for _ in range(5)]
-    fresh = solve_pressure(make_solver(name), *s2[:4], np.zeros_like(s2[3]), 1e-8, 5000, pos=pos2, d0=0.01).iterations
+    fresh = solve_pressure(make_solver(name), s2, np.zeros_like(s2.b), 1e-8, 5000, pos=pos2, d0=0.01).iterations
     assert stale[0] > (1 + solver.growth) * fresh + 1, (stale, fresh)  # the drift costs the stale set-up
     assert solver.setups == 2, (stale, fresh)
     assert stale[3:] == [fresh, fresh], (stale, fresh)  # renewed by the third solve: a fresh set-up's count
@@ -101,33 +102,38 @@ def test_reused_setup_is_renewed_once_the_iterations_grow(name):
 @pytest.mark.parametrize("blocks", [1, 2, 3])
 def test_symmetric_matvec_matches_the_full_product(blocks):
     """The PPE matrix is symmetric, so its upper triangle and diagonal carry it whole: the product
-    from them agrees with the full CSR one to round-off (a different order of the same sums)."""
-    (indptr, indices, data, b, _), _, _ = ppe_system(n=30, jitter=0.2)
-    full = np.empty_like(b)
-    p = np.random.default_rng(1).normal(size=len(b))
+    from them agrees with the full CSR one to round-off (a different order of the same sums), with
+    the rows split among any number of blocks (threads)."""
+    system, _, _ = ppe_system(n=30, jitter=0.2)
+    indptr, indices, data = system.csr
+    full = np.empty_like(system.b)
+    p = np.random.default_rng(1).normal(size=system.n)
     pap = K._matvec_dot(indptr, indices, data, p, full)
-    u_ptr, u_idx, u_val, diag = K.csr_upper(indptr, indices, data)
+    u_ptr, u_idx, u_val, diag = system.upper
     assert len(u_val) < 0.6 * len(data)  # half the off-diagonals plus nothing of the diagonal
-    sym = np.empty_like(b)
-    pap_sym = K.symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, sym, np.full((blocks, len(b)), np.nan))
+    sym = np.empty_like(system.b)
+    pap_sym = K.symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, sym, np.full((blocks, system.n), np.nan))
     assert np.allclose(sym, full, rtol=0, atol=1e-12 * np.abs(full).max())
     assert pap_sym == pytest.approx(pap, rel=1e-12)
 
 
-def test_two_level_solver_gives_the_same_answer_on_the_upper_triangle(monkeypatch):
-    """``SYMMETRIC_MATVEC_ROWS`` switches the product, not the answer: both paths converge to the
-    same pressure within the solve's tolerance, in the same number of iterations or one apart."""
-    import mps._pressure as P
+def test_the_full_csr_and_the_upper_triangle_are_one_matrix():
+    """``K.csr_from_upper`` and ``K.csr_upper`` invert each other: the full matrix made from the
+    assembly's upper triangle is symmetric, holds its diagonal first in every row, and gives the
+    upper triangle back exactly; a system made from it solves to the same pressure."""
+    import scipy.sparse as sp
 
-    (indptr, indices, data, b, _), pos, d0 = ppe_system()
-    runs = {}
-    for rows in (10**9, 0):
-        monkeypatch.setattr(P, "SYMMETRIC_MATVEC_ROWS", rows)
-        x = np.zeros_like(b)
-        res = solve_pressure("pcg_two_level", indptr, indices, data, b, x, 1e-8, 5000, pos=pos, d0=d0)
-        assert res.converged
-        runs[rows] = x, res.iterations
-    (x_full, it_full), (x_sym, it_sym) = runs[10**9], runs[0]
-    assert abs(it_full - it_sym) <= 1
-    # rtol 1e-8 with a condition number ~1e3: the two answers agree to ~1e-5 of the norm.
-    assert np.linalg.norm(x_sym - x_full) <= 1e-5 * np.linalg.norm(x_full)
+    system, pos, d0 = ppe_system()
+    indptr, indices, data = system.csr
+    a = sp.csr_matrix((data, indices.astype(np.int64), indptr), shape=(system.n, system.n))
+    assert abs(a - a.T).max() == 0.0
+    assert np.array_equal(indices[indptr[:-1]], np.arange(system.n))  # the diagonal first
+    u_ptr, u_idx, u_val, diag = K.csr_upper(indptr, indices, data)
+    assert np.array_equal(u_ptr, system.upper[0]) and np.array_equal(u_idx, system.upper[1])
+    assert np.array_equal(u_val, system.upper[2]) and np.array_equal(diag, system.upper[3])
+    answers = []
+    for s in (system, PPESystem.from_csr(indptr, indices, data, system.b)):
+        x = np.zeros_like(system.b)
+        assert solve_pressure("pcg_two_level", s, x, 1e-8, 5000, pos=pos, d0=d0).converged
+        answers.append(x)
+    assert np.array_equal(answers[0], answers[1])  # the same numbers in the same order

@@ -8,6 +8,9 @@ Conventions (see ``../shared/notes/mps-method.md``):
   four as one tuple ``pairs = (images, start, nbr, img)``, and ``weights.pair_offset`` is the one
   place a pair's r_ij is formed; a kernel takes a tuple's arrays by index, never by unpacking
   (numba 0.68's parallel loops lose the writes through unpacked tuple elements);
+- pair and matrix indices are unsigned (``nbr`` uint32, ``img`` uint8) and compared with unsigned
+  bounds (``j < np.uint32(n_solve)``): numba indexes an unsigned integer without a wrap-around test,
+  and the unsigned comparisons vectorise (25 % off the matrix product at 16k rows, measured);
 - r_ij = r_j - r_i, w(r) = re/r - 1 for r < re (seed eq. (4)).
 
 One module a part of the physics; the package re-exports them all (``K.name``)."""
@@ -24,17 +27,19 @@ from .cg import (  # noqa: F401
     _pcg_update,
     _smooth,
     _two_level_precondition,
+    _upper_product,
     cg_direction,
     coarse_matrix,
+    csr_from_upper,
     csr_matvec,
     csr_upper,
     dot,
     lu_solve_csc,
     pcg_jacobi,
     pcg_two_level,
-    ppe_rows,
-    relative_residual,
     symmetric_matvec_dot,
+    upper_relative_residual,
+    upper_rows,
 )
 from .collision import (  # noqa: F401
     _COLLISION_SLOTS,

@@ -25,24 +25,6 @@ def dot(a, b):
 
 
 @njit(cache=True, parallel=True)
-def relative_residual(indptr, indices, data, b, x):
-    """||b - A x|| / ||b|| (1 where ||b|| = 0 and x != 0, 0 where both vanish), in one sweep."""
-    nb2 = 0.0
-    nr2 = 0.0
-    for row in prange(b.shape[0]):
-        s = b[row]
-        for q in range(indptr[row], indptr[row + 1]):
-            s -= data[q] * x[indices[q]]
-        nr2 += s * s
-        nb2 += b[row] * b[row]
-    nb = np.sqrt(nb2)
-    nr = np.sqrt(nr2)
-    if nb == 0.0:
-        return 0.0 if nr == 0.0 else 1.0
-    return nr / nb
-
-
-@njit(cache=True, parallel=True)
 def _pcg_update(x, r, p, ap, z, inv_diag, alpha):
     """x += alpha p; r -= alpha Ap; z = M^-1 r; returns (r.z, r.r)."""
     rz = 0.0
@@ -190,8 +172,14 @@ def coarse_matrix(indptr, indices, data, agg, n_agg):
     return c_ptr, c_idx[:nnz].copy(), c_val[:nnz].copy()
 
 
+@njit(cache=True)
+def _upper_product(upper, v, out):
+    """out = A v from ``upper`` = (u_ptr, u_idx, u_val, diag, partial) (``symmetric_matvec_dot``)."""
+    symmetric_matvec_dot(upper[0], upper[1], upper[2], upper[3], v, out, upper[4])
+
+
 @njit(cache=True, parallel=True)
-def _smooth(indptr, indices, data, r, z, inv_diag, omega, first):
+def _smooth(upper, r, z, inv_diag, omega, first):
     """One damped-Jacobi sweep on A z = r in place: z += omega D^-1 (r - A z) (z = 0 when ``first``)."""
     n = r.shape[0]
     if first:
@@ -199,23 +187,16 @@ def _smooth(indptr, indices, data, r, z, inv_diag, omega, first):
             z[i] = omega * inv_diag[i] * r[i]
         return
     t = np.empty(n)
-    for row in prange(n):
-        s = 0.0
-        for q in range(indptr[row], indptr[row + 1]):
-            s += data[q] * z[indices[q]]
-        t[row] = r[row] - s
+    _upper_product(upper, z, t)
     for i in prange(n):
-        z[i] += omega * inv_diag[i] * t[i]
+        z[i] += omega * inv_diag[i] * (r[i] - t[i])
 
 
 @njit(cache=True, parallel=True)
-def _coarse_correct(matrix, agg, r, coarse, lu, z, z_is_zero):
+def _coarse_correct(upper, agg, r, coarse, lu, z, z_is_zero):
     """z += P A_c^-1 P^T (r - A z): the exact coarse correction of the current residual.
-    ``matrix`` = (indptr, indices, data); ``coarse`` = (rc, zc, work), the coarse vectors;
+    ``upper`` as ``_upper_product``'s; ``coarse`` = (rc, zc, work), the coarse vectors;
     ``lu`` the coarse factors (``lu_solve_csc``)."""
-    indptr = matrix[0]
-    indices = matrix[1]
-    data = matrix[2]
     rc = coarse[0]
     zc = coarse[1]
     work = coarse[2]
@@ -224,11 +205,9 @@ def _coarse_correct(matrix, agg, r, coarse, lu, z, z_is_zero):
         t = r  # the residual itself: no product, no copy
     else:
         t = np.empty(n)
-        for row in prange(n):
-            s = 0.0
-            for q in range(indptr[row], indptr[row + 1]):
-                s += data[q] * z[indices[q]]
-            t[row] = r[row] - s
+        _upper_product(upper, z, t)
+        for i in prange(n):
+            t[i] = r[i] - t[i]
     rc[:] = 0.0
     for i in range(n):  # scatter onto the aggregates: sequential (a race otherwise)
         if agg[i] >= 0:
@@ -240,70 +219,55 @@ def _coarse_correct(matrix, agg, r, coarse, lu, z, z_is_zero):
 
 
 @njit(cache=True)
-def _two_level_precondition(matrix, agg, inv_diag, omega, r, coarse, lu, z):
+def _two_level_precondition(upper, agg, inv_diag, omega, r, coarse, lu, z):
     """z = M^-1 r.  omega = 0: the additive cycle M^-1 = D^-1 + P B P^T (B = A_c^-1 from the LU
     factors).  omega > 0: the symmetric cycle, Jacobi pre-sweep, exact coarse correction, Jacobi
     post-sweep.  M^-1 = W(2W^-1 - A)W + (I - WA) P B P^T (I - AW) with W = omega D^-1: SPD for
     any SPD coarse inverse B (a stale one included) when 2W^-1 - A is, i.e. omega < 2 / lambda_max(D^-1 A);
     the PPE matrix is weakly diagonally dominant (lambda_max <= 2), so omega < 1 suffices.
     Arguments as ``_coarse_correct``'s."""
-    indptr = matrix[0]
-    indices = matrix[1]
-    data = matrix[2]
     rc = coarse[0]
     if omega == 0.0:
         z[:] = 0.0
         if rc.shape[0] > 0:
-            _coarse_correct(matrix, agg, r, coarse, lu, z, True)
+            _coarse_correct(upper, agg, r, coarse, lu, z, True)
         for i in range(r.shape[0]):
             z[i] += inv_diag[i] * r[i]
         return
-    _smooth(indptr, indices, data, r, z, inv_diag, omega, True)
+    _smooth(upper, r, z, inv_diag, omega, True)
     if rc.shape[0] > 0:
-        _coarse_correct(matrix, agg, r, coarse, lu, z, False)
-    _smooth(indptr, indices, data, r, z, inv_diag, omega, False)
+        _coarse_correct(upper, agg, r, coarse, lu, z, False)
+    _smooth(upper, r, z, inv_diag, omega, False)
 
 
 @njit(cache=True)
-def pcg_two_level(matrix, b, x, inv_diag, agg, n_agg, lu, omega, rtol, max_iterations, upper):
+def pcg_two_level(upper, b, x, inv_diag, agg, n_agg, lu, omega, rtol, max_iterations):
     """CG on A x = b (in place on x) preconditioned by ``_two_level_precondition`` (additive cycle
     for omega = 0, symmetric smoothed cycle for 0 < omega < 1); returns the iterations.
-    Stops when ||b - A x|| <= rtol ||b|| (recurrence residual).  Where ``partial`` has rows, the
-    iteration's matrix product runs on A's upper triangle (``upper`` = (a_ptr, a_idx, a_val, a_diag,
-    partial), the first four from ``csr_upper``; ``symmetric_matvec_dot``), else on the full CSR
-    ``matrix`` = (indptr, indices, data).  ``lu``: the coarse factors (``lu_solve_csc``)."""
-    indptr = matrix[0]
-    indices = matrix[1]
-    data = matrix[2]
-    a_ptr = upper[0]
-    a_idx = upper[1]
-    a_val = upper[2]
-    a_diag = upper[3]
-    partial = upper[4]
+    Stops when ||b - A x|| <= rtol ||b|| (recurrence residual).  A is given by its upper triangle:
+    ``upper`` = (u_ptr, u_idx, u_val, diag, partial) (``symmetric_matvec_dot``, partial one row of
+    n per thread); ``lu``: the coarse factors (``lu_solve_csc``)."""
     n = b.shape[0]
     nb2 = dot(b, b)
     if nb2 == 0.0:
         x[:] = 0.0
         return 0
     ap = np.empty(n)
-    csr_matvec(indptr, indices, data, x, ap)
+    _upper_product(upper, x, ap)
     r = b - ap
     rc = np.empty(n_agg)
     zc = np.empty(n_agg)
     work = np.empty(n_agg)
     coarse = (rc, zc, work)
     z = np.empty(n)
-    _two_level_precondition(matrix, agg, inv_diag, omega, r, coarse, lu, z)
+    _two_level_precondition(upper, agg, inv_diag, omega, r, coarse, lu, z)
     p = z.copy()
     rz = dot(r, z)
     rr = dot(r, r)
     tol2 = rtol * rtol * nb2
     it = 0
     while rr > tol2 and it < max_iterations:
-        if partial.shape[0] > 0:
-            pap = symmetric_matvec_dot(a_ptr, a_idx, a_val, a_diag, p, ap, partial)
-        else:
-            pap = _matvec_dot(indptr, indices, data, p, ap)
+        pap = symmetric_matvec_dot(upper[0], upper[1], upper[2], upper[3], p, ap, upper[4])
         if pap <= 0.0:
             break
         alpha = rz / pap
@@ -318,7 +282,7 @@ def pcg_two_level(matrix, b, x, inv_diag, agg, n_agg, lu, omega, rtol, max_itera
             rz_new = _additive_precondition_dot(agg, inv_diag, r, coarse, lu, z)
         else:
             rr = _cg_step(x, r, p, ap, alpha)
-            _two_level_precondition(matrix, agg, inv_diag, omega, r, coarse, lu, z)
+            _two_level_precondition(upper, agg, inv_diag, omega, r, coarse, lu, z)
             rz_new = dot(r, z)
         if n < SERIAL_VECTOR_ROWS:
             _cg_direction_serial(p, z, rz_new / rz)
@@ -524,15 +488,72 @@ def _cg_step(x, r, p, ap, alpha):
 
 
 @njit(cache=True, parallel=True)
-def ppe_rows(indptr, indices, data, agg, inv_diag, unknown, agg_now):
-    """Per row of the assembled PPE: 1/diagonal, whether it is an unknown (identity rows, off the
-    system, hold a lone 1), and its aggregate (-1 once off the system), in one sweep."""
-    for row in prange(indptr.shape[0] - 1):
-        d = 0.0
-        for q in range(indptr[row], indptr[row + 1]):
-            if indices[q] == row:
-                d += data[q]
-        inv_diag[row] = 1.0 / d
-        u = (indptr[row + 1] - indptr[row] > 1) or d != 1.0
+def upper_rows(u_ptr, u_idx, diag, agg, inv_diag, unknown, agg_now):
+    """Per row of a system given by its upper triangle (``assemble_ppe``): 1/diagonal, whether it
+    is an unknown (an identity row, off the system, has diagonal 1 and no coupling either way),
+    and its aggregate (-1 once off the system)."""
+    n = diag.shape[0]
+    coupled = np.zeros(n, np.bool_)
+    for i in range(n):  # a row's lower couplings are the other rows' upper ones: a scatter
+        if u_ptr[i + 1] > u_ptr[i]:
+            coupled[i] = True
+            for q in range(u_ptr[i], u_ptr[i + 1]):
+                coupled[u_idx[q]] = True
+    for row in prange(n):
+        inv_diag[row] = 1.0 / diag[row]
+        u = coupled[row] or diag[row] != 1.0
         unknown[row] = u
         agg_now[row] = agg[row] if u and row < agg.shape[0] else -1
+
+
+@njit(cache=True)
+def csr_from_upper(u_ptr, u_idx, u_val, diag):
+    """The full CSR (float64) of the symmetric matrix whose strict upper triangle and diagonal these
+    are: each row its diagonal first, then its lower couplings (by column), then its upper ones (in
+    the given order); for the solvers and set-ups that take the whole matrix."""
+    n = diag.shape[0]
+    counts = np.ones(n + 1, np.int64)
+    counts[0] = 0
+    for i in range(n):
+        counts[i + 1] += u_ptr[i + 1] - u_ptr[i]
+        for q in range(u_ptr[i], u_ptr[i + 1]):
+            counts[u_idx[q] + 1] += 1
+    indptr = np.cumsum(counts)
+    indices = np.empty(indptr[-1], np.uint32)
+    data = np.empty(indptr[-1], np.float64)
+    fill = indptr[:-1].copy()
+    for i in range(n):
+        indices[fill[i]] = i
+        data[fill[i]] = diag[i]
+        fill[i] += 1
+    for i in range(n):  # rows in order: each column j's lower entries arrive sorted by i
+        for q in range(u_ptr[i], u_ptr[i + 1]):
+            j = u_idx[q]
+            indices[fill[j]] = i
+            data[fill[j]] = u_val[q]
+            fill[j] += 1
+    for i in range(n):
+        for q in range(u_ptr[i], u_ptr[i + 1]):
+            indices[fill[i]] = u_idx[q]
+            data[fill[i]] = u_val[q]
+            fill[i] += 1
+    return indptr, indices, data
+
+
+@njit(cache=True)
+def upper_relative_residual(u_ptr, u_idx, u_val, diag, partial, b, x):
+    """||b - A x|| / ||b|| for A given by its upper triangle (``symmetric_matvec_dot``'s arguments):
+    1 where ||b|| = 0 and x != 0, 0 where both vanish."""
+    ax = np.empty(b.shape[0])
+    symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, x, ax, partial)
+    nb2 = 0.0
+    nr2 = 0.0
+    for i in range(b.shape[0]):
+        r = b[i] - ax[i]
+        nr2 += r * r
+        nb2 += b[i] * b[i]
+    nb = np.sqrt(nb2)
+    nr = np.sqrt(nr2)
+    if nb == 0.0:
+        return 0.0 if nr == 0.0 else 1.0
+    return nr / nb

@@ -26,6 +26,8 @@ def _collision_candidates(pos, pairs, n_fluid, n_solve, scan2, slots):
     img = pairs[3]
     width = _COLLISION_SLOTS + 1
     counts = np.zeros(n_fluid, np.int64)
+    solved = np.uint32(n_solve)
+    fluid = np.uint32(n_fluid)
     for i in prange(n_fluid):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -36,7 +38,7 @@ def _collision_candidates(pos, pairs, n_fluid, n_solve, scan2, slots):
             slots[i * width + min(c, _COLLISION_SLOTS)] = k
             # The rare close pair first: the order test after it is then seldom evaluated.
             close = dx * dx + dy * dy < scan2
-            c += 1 if close and (j < n_solve) and ((j >= n_fluid) or (j > i) or (img[k] != 0)) else 0
+            c += 1 if close and (j < solved) and ((j >= fluid) or (j > i) or (img[k] != 0)) else 0
         counts[i] = c
     return counts
 
@@ -47,7 +49,7 @@ def _collide_pair(pos, vel, images, i, j, im, n_fluid, d2, d2_wall, restitution,
     dx = pos[j, 0] + images[im, 0] - pos[i, 0]
     dy = pos[j, 1] + images[im, 1] - pos[i, 1]
     r2 = dx * dx + dy * dy
-    if r2 >= (d2 if j < n_fluid else d2_wall) or r2 == 0.0:
+    if r2 >= (d2 if j < np.uint32(n_fluid) else d2_wall) or r2 == 0.0:
         return False
     r = np.sqrt(r2)
     nx = dx / r
@@ -55,7 +57,7 @@ def _collide_pair(pos, vel, images, i, j, im, n_fluid, d2, d2_wall, restitution,
     vn = (vel[i, 0] - vel[j, 0]) * nx + (vel[i, 1] - vel[j, 1]) * ny
     if vn <= 0.0:
         return False
-    if j < n_fluid:
+    if j < np.uint32(n_fluid):
         jmp = 0.5 * (1.0 + restitution) * vn
         vel[i, 0] -= jmp * nx
         vel[i, 1] -= jmp * ny
@@ -102,7 +104,7 @@ def collide(pos, vel, pairs, n_fluid, n_solve, distance, wall_distance, restitut
         for i in range(n_fluid):
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
-                if j >= n_solve or (j < n_fluid and j <= i and img[k] == 0):
+                if j >= np.uint32(n_solve) or (j < np.uint32(n_fluid) and j <= i and img[k] == 0):
                     continue
                 if _collide_pair(pos, vel, images, i, j, img[k], n_fluid, d2, d2_wall, restitution, dt):
                     count += 1

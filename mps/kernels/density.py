@@ -50,7 +50,7 @@ def number_density_divergence(pos, vel, pairs, n_rows, n_solve, re, coeff, out, 
             r2 = max(dx * dx + dy * dy, r2_floor)
             w = weight_r2(r2, re)
             s += w
-            moving = 1.0 if j < n_solve else 0.0  # a select, not a branch
+            moving = 1.0 if j < np.uint32(n_solve) else 0.0  # a select, not a branch
             d += moving * ((vel[j, 0] - ui) * dx + (vel[j, 1] - vi) * dy) * w / r2
         out[i] = s
         div[i] = coeff * d

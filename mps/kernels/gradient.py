@@ -73,10 +73,10 @@ def pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, min_form, correct
         for k in range(start[i], start[i + 1]):
             # Branch-free over the pairs (``weight_r2``): w = 0 beyond re and for dummies.
             j = nbr[k]
-            jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weight is zeroed
+            jj = min(j, np.uint32(n_solve - 1))  # a dummy's pressure is never used: its weight is zeroed
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
-            w = weight_r2(r2, re) * (1.0 if j < n_solve else 0.0)
+            w = weight_r2(r2, re) * (1.0 if j < np.uint32(n_solve) else 0.0)
             pj = p[jj]
             if min_form:
                 key_hat = min(key_hat, _order_key(p_key[jj]) if w > 0.0 else _KEY_MAX)
@@ -173,11 +173,11 @@ def pressure_gradient_shell(pos, pairs, n_fluid, n_solve, p, re, n0, r_shell, n0
         ws = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weights are zeroed
+            jj = min(j, np.uint32(n_solve - 1))  # a dummy's pressure is never used: its weights are zeroed
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
-            solved = 1.0 if j < n_solve else 0.0
-            fluid = 1.0 if j < n_fluid else 0.0
+            solved = 1.0 if j < np.uint32(n_solve) else 0.0
+            fluid = 1.0 if j < np.uint32(n_fluid) else 0.0
             r = np.sqrt(r2)
             w = max(re / r - 1.0, 0.0) * solved  # zero beyond re
             w_s = max(r_shell / r - 1.0, 0.0) * solved  # zero beyond the shell
@@ -232,7 +232,7 @@ def pressure_gradient_shell(pos, pairs, n_fluid, n_solve, p, re, n0, r_shell, n0
             jf = min(j, n_fluid - 1)
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
-            fluid = 1.0 if j < n_fluid else 0.0
+            fluid = 1.0 if j < np.uint32(n_fluid) else 0.0
             fs = tau[jf] * fluid * max(r_shell / np.sqrt(r2) - 1.0, 0.0) / r2
             tx += fs * dx
             ty += fs * dy
@@ -262,7 +262,7 @@ def scalar_gradient(pos, pairs, n_rows, n_solve, phi, re, coeff, out):
         gy = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve:
+            if j >= np.uint32(n_solve):
                 continue
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
@@ -292,7 +292,7 @@ def pressure_gradient_cmps(pos, pairs, n_fluid, n_solve, p, re, n0, corrected, p
         m = p[i]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j < n_solve:
+            if j < np.uint32(n_solve):
                 dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
                 if dx * dx + dy * dy < re2:
                     m = min(m, p[j])
@@ -308,10 +308,10 @@ def pressure_gradient_cmps(pos, pairs, n_fluid, n_solve, p, re, n0, corrected, p
         myy = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            jj = min(j, n_solve - 1)  # a dummy's pressure is never used: its weight is zeroed
+            jj = min(j, np.uint32(n_solve - 1))  # a dummy's pressure is never used: its weight is zeroed
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
-            w = weight_r2(r2, re) * (1.0 if j < n_solve else 0.0)
+            w = weight_r2(r2, re) * (1.0 if j < np.uint32(n_solve) else 0.0)
             f = w / r2
             dp = base + p[jj] - p_hat[jj]
             gx += dp * f * dx

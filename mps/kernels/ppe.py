@@ -52,7 +52,7 @@ def ppe_status(pos, pairs, n_fluid, n_solve, n_star, beta_n0, re_nd, min_count, 
             st = INACTIVE
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
-                if j < n_fluid:
+                if j < np.uint32(n_fluid):
                     dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
                     if dx * dx + dy * dy < re2:
                         st = UNKNOWN
@@ -83,35 +83,34 @@ def assemble_ppe(pos, pairs, n_solve, status, source, re_lap, rhs_coeff, diag_sh
     ``laplacian`` 1 takes HL's pair weight 3 re/r^3 within re (Khayyer & Gotoh 2010) for w; the
     caller scales rhs_coeff and diag_shift by its lattice sum (``mps.stages.laplacians``).
 
-    Returns (indptr, indices, data, b, upper): A in CSR, each row its diagonal first, then its
-    couplings in the neighbour list's order; ``upper`` = (u_ptr, u_idx, u_val, diag), A's strict upper
-    triangle in CSR and its diagonal, for ``symmetric_matvec_dot``.  Each pair weight is rounded to
-    single precision (a relative 6e-8, far below the model's own error), so that u_val holds A's
-    couplings exactly in float32: half the bytes of a float64 full row to stream per product.
+    Returns ((u_ptr, u_idx, u_val, diag), b): A's strict upper triangle in CSR (columns j > i, in the
+    neighbour list's order) and its diagonal, the whole of a symmetric matrix (``csr_from_upper``
+    gives its full CSR).  Each pair weight is rounded to single precision (a relative 6e-8, far
+    below the model's own error), so u_val holds A's couplings exactly in float32: a third of the
+    bytes of a full float64 CSR to stream per product.
     """
     images = pairs[0]
     start = pairs[1]
     nbr = pairs[2]
     img = pairs[3]
-    # Two passes: each pair's coupling weight into a slot of its own (no dependence between pairs:
-    # the sqrt and division pipeline), then the rows packed.  One pass writing the couplings
-    # compactly chained every pair on the one before it: 3x slower (measured at 16k particles).
+    # Two passes: each pair's weight into a slot of its own (no dependence between pairs: the
+    # square roots and divisions pipeline), then the upper couplings packed.  One pass writing the
+    # couplings compactly chained every pair on the one before it: 3x slower (measured at 16k).
     coupling = np.empty(start[n_solve], np.float32)
     diagonal = np.empty(n_solve, np.float64)
     counts = np.zeros(n_solve + 1, np.int64)
-    upper_counts = np.zeros(n_solve + 1, np.int64)
     b = np.zeros(n_solve, np.float64)
     last = np.uint32(n_solve - 1)
+    solved = np.uint32(n_solve)
     for i in prange(n_solve):
         if status[i] != UNKNOWN:
-            counts[i + 1] = 1
             diagonal[i] = 1.0
             continue
         xi = pos[i, 0]
         yi = pos[i, 1]
+        row = np.uint32(i)
         diag = 0.0
-        c = 1
-        cu = 0
+        c = 0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
@@ -121,40 +120,27 @@ def assemble_ppe(pos, pairs, n_solve, status, source, re_lap, rhs_coeff, diag_sh
                 w = weight_r2(r2, re_lap)
             else:
                 w = _higher_order_weight(r2, re_lap)
-            w *= 1.0 if (j < n_solve) & (st != INACTIVE) else 0.0
+            w *= 1.0 if (j < solved) & (st != INACTIVE) else 0.0
             w32 = np.float32(w)
             diag += np.float64(w32)
-            w32 = w32 if st == UNKNOWN else np.float32(0.0)
+            # Kept: a coupling to an unknown after this row (the lower ones are the other rows' upper).
+            w32 = w32 if (st == UNKNOWN) & (j > row) else np.float32(0.0)
             coupling[k] = w32
             c += 1 if w32 > 0.0 else 0
-            cu += 1 if (w32 > 0.0) & (j > i) else 0
         diagonal[i] = diag + diag_shift
         counts[i + 1] = c
-        upper_counts[i + 1] = cu
         b[i] = rhs_coeff * source[i]
-    indptr = np.cumsum(counts)
-    u_ptr = np.cumsum(upper_counts)
-    indices = np.empty(indptr[-1], np.uint32)
-    data = np.empty(indptr[-1], np.float64)
+    u_ptr = np.cumsum(counts)
     u_idx = np.empty(u_ptr[-1], np.uint32)
     u_val = np.empty(u_ptr[-1], np.float32)
     for i in prange(n_solve):
-        q = indptr[i]
-        indices[q] = i
-        data[q] = diagonal[i]
         if status[i] != UNKNOWN:
             continue  # an identity row: its pairs' slots were never written
-        q += 1
         u = u_ptr[i]
         for k in range(start[i], start[i + 1]):
             w32 = coupling[k]
             if w32 > 0.0:
-                j = nbr[k]
-                indices[q] = j
-                data[q] = -np.float64(w32)
-                q += 1
-                if j > i:
-                    u_idx[u] = j
-                    u_val[u] = -w32
-                    u += 1
-    return indptr, indices, data, b, (u_ptr, u_idx, u_val, diagonal)
+                u_idx[u] = nbr[k]
+                u_val[u] = -w32
+                u += 1
+    return (u_ptr, u_idx, u_val, diagonal), b

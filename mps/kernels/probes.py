@@ -55,7 +55,7 @@ def pressure_deviation(pos, p, pairs, n_fluid, n_solve, status, unknown, re, out
         swp = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j < n_solve:
+            if j < np.uint32(n_solve):
                 dx = pos[j, 0] + images[img[k], 0] - xi
                 dy = pos[j, 1] + images[img[k], 1] - yi
                 w = weight_r2(dx * dx + dy * dy, re)

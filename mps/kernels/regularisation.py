@@ -33,7 +33,7 @@ def dynamic_stabilisation(pos, vel, pairs, n_fluid, n_solve, r_ds, dt, dv):
             r2 = dx * dx + dy * dy
             if r2 < r2_ds:
                 r = max(np.sqrt(r2), r_floor)
-                share = 0.5 if j < n_fluid else 1.0
+                share = 0.5 if j < np.uint32(n_fluid) else 1.0
                 f = share * (r_ds - r) / (dt * r)
                 ax -= f * dx
                 ay -= f * dy
@@ -88,7 +88,7 @@ def shift_particles(pos, vel, pairs, n_fluid, n_solve, re, re_wide, n0, surface_
             wx += ww * dx / r2
             wy += ww * dy / r2
             n_wide += ww
-            if j < n_solve:
+            if j < np.uint32(n_solve):
                 f = w / r2
                 a = vel[j, 0] - ui
                 b = vel[j, 1] - vi

@@ -36,7 +36,7 @@ def _strain2(i, pos, vel, pairs, n_solve, re, grad_coeff):
     gyy = 0.0
     for k in range(start[i], start[i + 1]):
         j = nbr[k]
-        if j >= n_solve:
+        if j >= np.uint32(n_solve):
             continue
         dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
         r2 = dx * dx + dy * dy
@@ -78,13 +78,13 @@ def eddy_viscous_acceleration(pos, vel, pairs, n_fluid, n_solve, re, coeff, nu, 
         ay = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve:
+            if j >= np.uint32(n_solve):
                 continue
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < re * re:
                 w = weight(np.sqrt(r2), re)
-                nu_ij = nu + (0.5 * (nu_t[i] + nu_t[j]) if j < n_fluid else nu_t_wall[i])
+                nu_ij = nu + (0.5 * (nu_t[i] + nu_t[j]) if j < np.uint32(n_fluid) else nu_t_wall[i])
                 ax += nu_ij * (vel[j, 0] - vel[i, 0]) * w
                 ay += nu_ij * (vel[j, 1] - vel[i, 1]) * w
         acc[i, 0] += coeff * ax
@@ -112,7 +112,7 @@ def shepard_velocity(pos, vel, pairs, n_fluid, n_solve, rf, out):
         sy = vel[i, 1]
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve:
+            if j >= np.uint32(n_solve):
                 continue
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
@@ -228,16 +228,16 @@ def k_epsilon_advance(pos, vel, pairs, n_fluid, n_solve, operators, model, optio
         awy = 0.0
         for m in range(start[i], start[i + 1]):
             j = nbr[m]
-            if j >= n_solve:
+            if j >= np.uint32(n_solve):
                 continue
             dx, dy = pair_offset(pos, images, img, j, m, xi, yi)
             r2 = dx * dx + dy * dy
-            if j >= n_fluid and r2 < dmin2:
+            if j >= np.uint32(n_fluid) and r2 < dmin2:
                 dmin2 = r2
             if r2 >= r_far2:
                 continue
             r = np.sqrt(r2)  # once for both radii (weight floors it)
-            if r2 < re_nd * re_nd and (gradient_mode != STRAIN_CORRECTED_FLUID or j < n_fluid):
+            if r2 < re_nd * re_nd and (gradient_mode != STRAIN_CORRECTED_FLUID or j < np.uint32(n_fluid)):
                 f = weight(r, re_nd) / max(r2, (_R_FLOOR * re_nd) ** 2)
                 dux = vel[j, 0] - vel[i, 0]
                 duy = vel[j, 1] - vel[i, 1]
@@ -251,7 +251,7 @@ def k_epsilon_advance(pos, vel, pairs, n_fluid, n_solve, operators, model, optio
                     myy += f * dy * dy
             if r2 < re * re:
                 w = weight(r, re)
-                if j < n_fluid:
+                if j < np.uint32(n_fluid):
                     nut_ij = 0.5 * (nut_i + nu_t[j])
                     dk += (nu + nut_ij / sigma_k) * (k[j] - k[i]) * w
                     de += (nu + nut_ij / sigma_eps) * (eps[j] - eps[i]) * w

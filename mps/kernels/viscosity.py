@@ -30,7 +30,7 @@ def viscous_acceleration(pos, vel, pairs, n_fluid, n_solve, re, coeff, acc):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
-            w = weight_r2(dx * dx + dy * dy, re) * (1.0 if j < n_solve else 0.0)  # dummies: none
+            w = weight_r2(dx * dx + dy * dy, re) * (1.0 if j < np.uint32(n_solve) else 0.0)  # dummies: none
             ax += (vel[j, 0] - ui) * w
             ay += (vel[j, 1] - vi) * w
         acc[i, 0] += coeff * ax
@@ -50,7 +50,7 @@ def scalar_laplacian(pos, pairs, n_rows, n_solve, phi, re, coeff, out):
         s = 0.0
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
-            if j >= n_solve:
+            if j >= np.uint32(n_solve):
                 continue
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             s += (phi[j] - phi[i]) * weight(np.sqrt(dx * dx + dy * dy), re)
