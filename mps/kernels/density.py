@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, _R_FLOOR, pair_offset, weight_r2
+from .weights import _PAIR_SUMS, _R_FLOOR, floored_sqrt, pair_offset, weight_r2
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
@@ -80,6 +80,6 @@ def number_density_rate(pos, vel, pairs, n_rows, re, out, rate):
             r2 = max(dx * dx + dy * dy, r2_floor)
             s += weight_r2(r2, re)
             inside = 1.0 if r2 < re2 else 0.0  # a select, not a branch
-            d += inside * ((vel[j, 0] - ui) * dx + (vel[j, 1] - vi) * dy) * re / (r2 * np.sqrt(r2))
+            d += inside * ((vel[j, 0] - ui) * dx + (vel[j, 1] - vi) * dy) * re / (r2 * floored_sqrt(r2, 0.0))
         out[i] = s
         rate[i] = -d

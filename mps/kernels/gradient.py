@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, _R_FLOOR, pair_offset, weight, weight_r2
+from .weights import _PAIR_SUMS, _R_FLOOR, floored_sqrt, pair_offset, weight, weight_r2
 
 
 @njit(cache=True, inline="always")
@@ -33,6 +33,16 @@ def _order_key(bits):
     for a positive float, all but the sign bit flipped for a negative one (-0.0 orders just below
     +0.0).  The map is its own inverse."""
     return bits ^ ((bits >> 63) & _KEY_MAX)
+
+
+@njit(cache=True, inline="always")
+def _key_within(bits, within):
+    """The order key of a neighbour's pressure (its bits) where it lies ``within`` the radius, else the
+    largest key: a sum of products, not a select, which the pair loops then vectorise (a select
+    between the key and a constant kept them scalar: 2x the time of the plunging pool's gradient,
+    measured)."""
+    inside = np.int64(within)
+    return inside * _order_key(bits) + (1 - inside) * _KEY_MAX
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
@@ -79,7 +89,7 @@ def pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, min_form, correct
             w = weight_r2(r2, re) * (1.0 if j < np.uint32(n_solve) else 0.0)
             pj = p[jj]
             if min_form:
-                key_hat = min(key_hat, _order_key(p_key[jj]) if w > 0.0 else _KEY_MAX)
+                key_hat = min(key_hat, _key_within(p_key[jj], w > 0.0))
             f = w / r2
             gx += pj * f * dx
             gy += pj * f * dy
@@ -178,11 +188,11 @@ def pressure_gradient_shell(pos, pairs, n_fluid, n_solve, p, re, n0, r_shell, n0
             r2 = max(dx * dx + dy * dy, r2_floor)
             solved = 1.0 if j < np.uint32(n_solve) else 0.0
             fluid = 1.0 if j < np.uint32(n_fluid) else 0.0
-            r = np.sqrt(r2)
+            r = floored_sqrt(r2, 0.0)
             w = max(re / r - 1.0, 0.0) * solved  # zero beyond re
             w_s = max(r_shell / r - 1.0, 0.0) * solved  # zero beyond the shell
             pj = p[jj]
-            key_hat = min(key_hat, _order_key(p_key[jj]) if w_s > 0.0 else _KEY_MAX)
+            key_hat = min(key_hat, _key_within(p_key[jj], w_s > 0.0))
             f = w / r2
             gx += pj * f * dx
             gy += pj * f * dy
@@ -233,7 +243,7 @@ def pressure_gradient_shell(pos, pairs, n_fluid, n_solve, p, re, n0, r_shell, n0
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = max(dx * dx + dy * dy, r2_floor)
             fluid = 1.0 if j < np.uint32(n_fluid) else 0.0
-            fs = tau[jf] * fluid * max(r_shell / np.sqrt(r2) - 1.0, 0.0) / r2
+            fs = tau[jf] * fluid * max(r_shell / floored_sqrt(r2, 0.0) - 1.0, 0.0) / r2
             tx += fs * dx
             ty += fs * dy
         pi = p[i]
@@ -267,7 +277,7 @@ def scalar_gradient(pos, pairs, n_rows, n_solve, phi, re, coeff, out):
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < re * re:
-                f = (phi[j] - phi[i]) * weight(np.sqrt(r2), re) / max(r2, (_R_FLOOR * re) ** 2)
+                f = (phi[j] - phi[i]) * weight(floored_sqrt(r2, 0.0), re) / max(r2, (_R_FLOOR * re) ** 2)
                 gx += f * dx
                 gy += f * dy
         out[i, 0] = coeff * gx

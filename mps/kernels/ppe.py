@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, pair_offset, weight_r2
+from .weights import _PAIR_SUMS, floored_sqrt, pair_offset, weight_r2
 
 # PPE row status.
 UNKNOWN = 0
@@ -64,7 +64,7 @@ def ppe_status(pos, pairs, n_fluid, n_solve, n_star, beta_n0, re_nd, min_count, 
 def _higher_order_weight(r2, re):
     """HL's pair weight (Khayyer & Gotoh 2010, 2D): 3 re / r^3 within re, 0 beyond; the distance floored
     at a tenth of re so that two nearly coincident particles do not decouple the rest of the row."""
-    r = np.sqrt(max(r2, (0.1 * re) ** 2))
+    r = floored_sqrt(r2, (0.1 * re) ** 2)
     return 3.0 * re / (r * r * r) if r2 < re * re else 0.0
 
 

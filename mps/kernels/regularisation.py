@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _R_FLOOR, pair_offset, weight_r2
+from .weights import _R_FLOOR, floored_sqrt, pair_offset, weight_r2
 
 
 @njit(cache=True, parallel=True)
@@ -32,7 +32,7 @@ def dynamic_stabilisation(pos, vel, pairs, n_fluid, n_solve, r_ds, dt, dv):
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < r2_ds:
-                r = max(np.sqrt(r2), r_floor)
+                r = max(floored_sqrt(r2, 0.0), r_floor)
                 share = 0.5 if j < np.uint32(n_fluid) else 1.0
                 f = share * (r_ds - r) / (dt * r)
                 ax -= f * dx

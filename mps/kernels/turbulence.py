@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 from .gradient import _correction_matrix
-from .weights import _R_FLOOR, pair_offset, weight
+from .weights import _R_FLOOR, floored_sqrt, pair_offset, weight
 
 
 @njit(cache=True)
@@ -42,7 +42,7 @@ def _strain2(i, pos, vel, pairs, n_solve, re, grad_coeff):
         r2 = dx * dx + dy * dy
         if r2 < re * re:
             r2 = max(r2, (_R_FLOOR * re) ** 2)
-            f = weight(np.sqrt(r2), re) / r2
+            f = weight(floored_sqrt(r2, 0.0), re) / r2
             dux = vel[j, 0] - vel[i, 0]
             duy = vel[j, 1] - vel[i, 1]
             gxx += f * dux * dx
@@ -83,7 +83,7 @@ def eddy_viscous_acceleration(pos, vel, pairs, n_fluid, n_solve, re, coeff, nu, 
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < re * re:
-                w = weight(np.sqrt(r2), re)
+                w = weight(floored_sqrt(r2, 0.0), re)
                 nu_ij = nu + (0.5 * (nu_t[i] + nu_t[j]) if j < np.uint32(n_fluid) else nu_t_wall[i])
                 ax += nu_ij * (vel[j, 0] - vel[i, 0]) * w
                 ay += nu_ij * (vel[j, 1] - vel[i, 1]) * w
@@ -117,7 +117,7 @@ def shepard_velocity(pos, vel, pairs, n_fluid, n_solve, rf, out):
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
             r2 = dx * dx + dy * dy
             if r2 < rf * rf:
-                w = 1.0 - np.sqrt(r2) / rf
+                w = 1.0 - floored_sqrt(r2, 0.0) / rf
                 sw += w
                 sx += w * vel[j, 0]
                 sy += w * vel[j, 1]
@@ -236,7 +236,7 @@ def k_epsilon_advance(pos, vel, pairs, n_fluid, n_solve, operators, model, optio
                 dmin2 = r2
             if r2 >= r_far2:
                 continue
-            r = np.sqrt(r2)  # once for both radii (weight floors it)
+            r = floored_sqrt(r2, 0.0)  # once for both radii (weight floors it)
             if r2 < re_nd * re_nd and (gradient_mode != STRAIN_CORRECTED_FLUID or j < np.uint32(n_fluid)):
                 f = weight(r, re_nd) / max(r2, (_R_FLOOR * re_nd) ** 2)
                 dux = vel[j, 0] - vel[i, 0]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import _PAIR_SUMS, pair_offset, weight, weight_r2
+from .weights import _PAIR_SUMS, floored_sqrt, pair_offset, weight, weight_r2
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
@@ -53,5 +53,5 @@ def scalar_laplacian(pos, pairs, n_rows, n_solve, phi, re, coeff, out):
             if j >= np.uint32(n_solve):
                 continue
             dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
-            s += (phi[j] - phi[i]) * weight(np.sqrt(dx * dx + dy * dy), re)
+            s += (phi[j] - phi[i]) * weight(floored_sqrt(dx * dx + dy * dy, 0.0), re)
         out[i] = coeff * s
