@@ -104,11 +104,13 @@ def test_symmetric_matvec_matches_the_full_product(blocks):
     """The PPE matrix is symmetric, so its upper triangle and diagonal carry it whole: the product
     from them agrees with the full CSR one to round-off (a different order of the same sums), with
     the rows split among any number of blocks (threads)."""
+    import scipy.sparse as sp
+
     system, _, _ = ppe_system(n=30, jitter=0.2)
     indptr, indices, data = system.csr
-    full = np.empty_like(system.b)
     p = np.random.default_rng(1).normal(size=system.n)
-    pap = K._matvec_dot(indptr, indices, data, p, full)
+    full = sp.csr_matrix((data, indices.astype(np.int64), indptr), shape=(system.n, system.n)) @ p
+    pap = p @ full
     u_ptr, u_idx, u_val, diag = system.upper
     assert len(u_val) < 0.6 * len(data)  # half the off-diagonals plus nothing of the diagonal
     sym = np.empty_like(system.b)

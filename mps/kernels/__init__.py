@@ -23,7 +23,6 @@ from .cg import (  # noqa: F401
     _cg_step,
     _cg_step_coarse_residual,
     _coarse_correct,
-    _matvec_dot,
     _pcg_update,
     _smooth,
     _two_level_precondition,

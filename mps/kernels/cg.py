@@ -301,19 +301,6 @@ def _cg_direction_serial(p, z, beta):
 
 
 @njit(cache=True, parallel=True)
-def _matvec_dot(indptr, indices, data, p, ap):
-    """ap = A p; returns p.ap (one sweep instead of two)."""
-    s = 0.0
-    for row in prange(p.shape[0]):
-        t = 0.0
-        for q in range(indptr[row], indptr[row + 1]):
-            t += data[q] * p[indices[q]]
-        ap[row] = t
-        s += p[row] * t
-    return s
-
-
-@njit(cache=True, parallel=True)
 def csr_upper(indptr, indices, data):
     """The strict upper triangle (columns j > i) of a symmetric CSR matrix, in CSR, and its diagonal:
     half the bytes for ``symmetric_matvec_dot`` to stream."""
@@ -371,7 +358,7 @@ def symmetric_matvec_dot(u_ptr, u_idx, u_val, diag, p, ap, partial):
 
     Each of the partial.shape[0] blocks of rows adds a_ij p_j to its row i and a_ij p_i to row j
     in its own partial sum (rows j of another block would race), then the partials are added:
-    the matrix is read once, at half the bytes of ``_matvec_dot``."""
+    the matrix is read once, at half the bytes of a product by the full CSR."""
     n = p.shape[0]
     blocks = partial.shape[0]
     first = np.empty(blocks + 1, np.int64)
