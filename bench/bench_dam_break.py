@@ -30,12 +30,15 @@ import sys
 import time
 from pathlib import Path
 
-from fishway import atomic_write
+from fishway import atomic_write, cpu_model, now_utc, provenance
 
 ROOT = Path(__file__).resolve().parent.parent
 
 A = 0.146
-"""m, the column width of scenes/dam_break.toml (a x 2a in a tank 4a x 5a)."""
+"""m, the column width of scenes/dam_break.toml (a x 2a in a tank 4a long)."""
+BENCH_TANK_HEIGHT = 5 * A
+"""m: the bench's tank is 4a x 5a at every level (the scene's 8a holds the run-up's spray at 0.6 s;
+nothing reaches 5a in the bench's window, and the levels stay those benched since 2026-12-23)."""
 G = 9.81
 """m/s^2, the scene's gravity: the pressure noise is given against rho g 2a, the column's hydrostatic head."""
 SIZES = (1_000, 10_000, 16_000, 100_000, 1_000_000)
@@ -66,16 +69,6 @@ def across_for(solved: int) -> int:
     """Particles across the column width a for about ``solved`` fluid + wall particles: a x 2a of
     fluid (2 n^2) and two wall layers round a tank 4a x 5a (28 n)."""
     return max(4, round((-28 + math.sqrt(784 + 8 * solved)) / 4))
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _busy_seconds() -> float | None:
@@ -142,7 +135,9 @@ def _window(across: int, threads: int, window: float) -> dict:
 
     from mps import Simulation, load_scene
 
-    scene = load_scene(ROOT / "scenes" / "dam_break.toml", [f"geometry.d0={A / across!r}", "run.frames=false"])
+    scene = load_scene(ROOT / "scenes" / "dam_break.toml",
+                       [f"geometry.d0={A / across!r}", f"geometry.tank.height={BENCH_TANK_HEIGHT!r}",
+                        "run.frames=false"])
     sim = Simulation(scene)
     sim.step(sim.nominal_dt())  # untimed: compile or cache load, the first neighbour list
     sim.timers.clear()
@@ -377,6 +372,7 @@ def main(argv=None) -> int:
             write_table(Path(args.docs), table)
         return 0
     levels = sorted({across_for(int(n)) for n in args.sizes})
+    started = now_utc()
     runs = []
     # Sweeps over every level in turn: a slow spell of the machine spreads over the levels.
     for k in range(max(1, args.repeats)):
@@ -411,6 +407,7 @@ def main(argv=None) -> int:
         "machine": {"cpus": os.cpu_count(), "cpu_model": cpu_model(), "platform": platform.platform(),
                     "python": platform.python_version()},
         "measured_on": time.strftime("%Y-%m-%d"),
+        "provenance": provenance("bench_dam_break", started, now_utc(), threads={"numba": args.threads}),
         **s,
     }
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numba
 
-from fishway import atomic_write
+from fishway import atomic_write, now_utc, provenance
 from mps import Simulation, load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -79,7 +79,7 @@ def main() -> int:
     args = ap.parse_args()
     if args.repeats < 1:
         ap.error(f"--repeats: must be at least 1, got {args.repeats}")
-    results = []
+    results, started = [], now_utc()
     for name in args.scenes:
         r = bench_scene(name, args.end_time, args.repeats)
         results.append(r)
@@ -96,6 +96,7 @@ def main() -> int:
         "machine": {"cpus": os.cpu_count(), "numba_threads": numba.get_num_threads(),
                     "python": platform.python_version(), "numba": numba.__version__},
         "results": [r for r in kept if r.get("scene") not in ran] + results,
+        "provenance": provenance("bench_fishway", started, now_utc(), threads={"numba": numba.get_num_threads()}),
     }
     atomic_write(path, json.dumps(out, indent=2) + "\n")
     print(f"written {args.out}")

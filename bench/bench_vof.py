@@ -20,8 +20,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from fishway import atomic_write
-from openfoam_cases import build_case, run_case
+from fishway import atomic_write, now_utc, provenance
+from openfoam_cases import build_case, openfoam_version, run_case
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -59,7 +59,7 @@ def main() -> int:
     ap.add_argument("--record", nargs="+", type=Path, default=None, help="finished case folders to record")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results.json")
     a = ap.parse_args()
-    points = []
+    points, started = [], now_utc()
     if a.record:
         points = [figures(c) for c in a.record]
     else:
@@ -74,6 +74,8 @@ def main() -> int:
     results = json.loads(a.out.read_text()) if a.out.exists() else {}
     block = results.setdefault("interFoam_fishway", {})
     block["machine"] = {"platform": platform.platform(), "cpus": os.cpu_count()}
+    block["provenance"] = provenance("bench_vof", started, now_utc(), threads={"mpi_ranks": a.np},
+                                     openfoam=openfoam_version())
     block["note"] = ("interFoam v1912 (Debian), the scene's turbulence closure (per point), maxCo = maxAlphaCo = 0.5; "
                      "wall time of interFoam alone; one case at a time")
     for p in points:

@@ -6,7 +6,18 @@ from pathlib import Path
 
 import numpy as np
 
-from fishway import draw_weirs, pyplot, save_png
+from fishway import (
+    RunDirectory,
+    draw_weirs,
+    field_panels,
+    mark_steady,
+    pyplot,
+    save_png,
+    shared_limits,
+    speed_animation,
+    water_top,
+)
+from openfoam_cases import CaseFields
 
 COLOURS = {"mps": "tab:blue", "interFoam": "tab:orange"}
 
@@ -120,10 +131,37 @@ def discharges(series: dict, results: dict, path: Path, title: str) -> None:
         ax.plot(t, q, lw=0.6, color=COLOURS.get(name), label=f"{name}: q over the crest")
         ta, tb = results[name]["developed_period_s"]
         ax.hlines(results[name]["q_crest"], ta, tb, color=COLOURS.get(name), lw=2)
+        mark_steady(ax, results[name].get("steady_state"), COLOURS.get(name) or "k", f"{name}: ")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("q (m^2/s)")
     ax.legend(fontsize=8)
-    ax.set_title(f"{title}: discharge per unit width (bars: developed-period means)", fontsize=9)
+    ax.set_title(f"{title}: discharge per unit width (bars: means over each averaging window)", fontsize=9)
     fig.tight_layout()
     save_png(fig, path)
     plt.close(fig)
+
+
+def field_pictures(mps_dir: Path, vof_dir: Path, fw, d0: float, t_from: float, pdir: Path, title: str) -> dict:
+    """Both solvers' fields rendered the same way with pyvista (``fishway.field_panels``, shared
+    colour scales): four panels at the last time both wrote, and a GIF of the speed over each
+    one's times from ``t_from`` (the averaging window).  Returns {what: file name in ``pdir``}."""
+    mps_frames = list(RunDirectory(mps_dir).field_frames(d0, t_from))
+    fields = CaseFields(vof_dir)
+    vof_times = fields.times(t_from)
+    if not mps_frames or not vof_times:
+        return {}
+    common = sorted({round(t, 6) for t, _ in mps_frames} & {round(t, 6) for t in vof_times})
+    t_pic = common[-1] if common else min(mps_frames[-1][0], vof_times[-1])
+    mps_ds = min(mps_frames, key=lambda f: abs(f[0] - t_pic))[1]
+    vof_ds = fields.field_dataset(min(vof_times, key=lambda t: abs(t - t_pic)))
+    limits = shared_limits([mps_ds, vof_ds])
+    top = max(water_top(mps_ds), water_top(vof_ds))
+    bounds = (-fw.weir_thickness, fw.pool_length, -fw.drop, top + 0.02)
+    out = {"time_s": t_pic}
+    for name, ds in (("mps", mps_ds), ("interFoam", vof_ds)):
+        out[f"fields_{name}"] = f"fields_{name}.png"
+        field_panels(ds, pdir / out[f"fields_{name}"], f"{title}, {name}, t = {t_pic:g} s", bounds, limits=limits)
+    for name, frames in (("mps", mps_frames), ("interFoam", ((t, fields.field_dataset(t)) for t in vof_times))):
+        out[f"animation_{name}"] = f"animation_{name}.gif"
+        speed_animation(frames, pdir / out[f"animation_{name}"], f"{title}, {name}", bounds, limits["speed"])
+    return out

@@ -19,15 +19,21 @@ from fishway import (
     REGIME_THRESHOLD,
     atomic_write,
     claim_folder,
+    footer_lines,
     html_text,
     load_scene,
     markdown_code,
     markdown_text,
+    now_utc,
     picture_times,
     plot_text,
+    provenance,
     read_csv_rows,
     read_json,
+    read_provenance,
+    scene_file_tree,
     write_json,
+    write_provenance,
 )
 
 from . import _pictures as pics
@@ -62,7 +68,7 @@ MEASURES = ("q_crest", "Qt", "u_crest", "surface_x", "surface_mean", "regime", "
             "developed_period_s")
 """What each solver's measures must hold for the comparison (a truncated file is named in one line)."""
 
-REPORT_FORMAT = 2
+REPORT_FORMAT = 3
 """What the comparison computes and writes, as a number: bumped whenever it changes (2: the velocity
 fields an aim, not a gate), so that a report of an older format is made again (``compare.pipeline``)."""
 
@@ -109,7 +115,7 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
                  inputs_sha256: str | None = None) -> dict:
     """``inputs_sha256``: a fingerprint of the measures compared, kept in comparison.json (the
     pipeline reuses the report while it is unchanged)."""
-    start = time.perf_counter()
+    start, started = time.perf_counter(), now_utc()
     mps_dir, vof_dir, out_dir = Path(mps_dir), Path(vof_dir), Path(out_dir)
     for d in (mps_dir, vof_dir):
         if out_dir.resolve() == d.resolve():
@@ -232,7 +238,11 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
     pics.surfaces(results, fw, pdir / "surface.png", title)
     pics.velocity_profiles({x: p for x, p in profiles.items()}, pdir / "velocity_profiles.png", title)
     pics.discharges(series, results, pdir / "discharge.png", title)
+    rendered = pics.field_pictures(mps_dir, vof_dir, fw, d0, results["mps"]["developed_period_s"][0], pdir, title)
     wall["comparison_s"] = time.perf_counter() - start
+    record = provenance("comparison", started, now_utc(), scene=scene_file_tree(scene),
+                        extra={"mps_run": str(mps_dir), "interFoam_case": str(vof_dir)})
+    write_provenance(out_dir, record)
 
     comparison = {
         "scene": scene.name,
@@ -250,8 +260,10 @@ def compare_runs(mps_dir: str | Path, vof_dir: str | Path, out_dir: str | Path, 
         "cross_sections": profiles,
         "metrics": metrics,
         "passed": all(m["pass"] for m in metrics.values() if m["pass"] is not None and m["gate"]),
+        "rendered": rendered,
         "inputs_sha256": inputs_sha256,
         "report_format": REPORT_FORMAT,
+        "provenance": {"mps": read_provenance(mps_dir), "interFoam": read_provenance(vof_dir), "comparison": record},
     }
     write_json(out_dir / "comparison.json", comparison)
     md = report_markdown(comparison, results, pairs != [])
@@ -359,6 +371,16 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
             ("weir coefficient q / (sqrt(g) h^1.5)", "weir_coefficient")]
     lines += ["", "## Each solver's own measures", "", "| | MPS | interFoam |", "|---|---:|---:|"]
     lines += [f"| {label} | {_fmt(results['mps'].get(k))} | {_fmt(results['interFoam'].get(k))} |" for label, k in rows]
+    lines += ["| averaging window (s) | " + " | ".join(_window_cell(results[n]) for n in ("mps", "interFoam")) + " |"]
+    steady = {n: results[n].get("steady_state") for n in ("mps", "interFoam")}
+    unsettled = [n for n, w in steady.items() if w and not w["settled"]]
+    if unsettled:
+        lines += ["", f"**Not settled: {', '.join(unsettled)}.** A series drifts over the averaging window: the "
+                  "means above are of a transient (run longer, or look at the discharge plot)."]
+    if any(steady.values()):
+        lines += ["", "The window starts at the latest MSER-5 truncation of the solver's series, not before "
+                  "`fishway.developed_from`, and is settled when no series drifts over it (docs/comparison.md, "
+                  "'Steady state')."]
     w = c["wall_time"]
     lines += ["", "## Wall time", "", "| stage | s |", "|---|---:|",
               f"| MPS run | {_fmt(w['mps_s'])} |", f"| interFoam run | {_fmt(w['interFoam_s'])} |",
@@ -371,7 +393,15 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
               "Time-mean streamwise velocity across the pool at a quarter, half and three quarters of it:", "",
               "![profiles](pictures/velocity_profiles.png)", "",
               "Free surface (time mean, band +- 1 std):", "", "![surface](pictures/surface.png)", "",
-              "Discharge over the crest:", "", "![discharge](pictures/discharge.png)", "",
+              "Discharge over the crest:", "", "![discharge](pictures/discharge.png)", ""]
+    r = c.get("rendered") or {}
+    if r:
+        lines += [f"Both solvers' fields at t = {r['time_s']:g} s on the same colour scales (pyvista; grey: air "
+                  "cells, wall particles):", "", "![MPS fields](pictures/fields_mps.png)", "",
+                  "![interFoam fields](pictures/fields_interFoam.png)", "",
+                  "The speed over the averaging window, animated (GIF):", "",
+                  "![MPS speed](pictures/animation_mps.gif) ![interFoam speed](pictures/animation_interFoam.gif)", ""]
+    lines += [
               "## How it is measured", "",
               f"- Common grid: nodes every {c['grid']['h']:g} m over the pool; {c['grid']['interpolation']}; a node "
               f"counts as water where it is wet in at least {c['grid']['min_wet_fraction']:g} of the snapshots, and "
@@ -383,7 +413,21 @@ def report_markdown(c: dict, results: dict, side_by_side: bool) -> str:
               "bins; RMS difference over the pool stations divided by the mean depth.",
               "- Discharge: the water crossing the crest section (particles counted, VOF flux integrated); "
               "relative difference |a - b| / mean(a, b).", ""]
+    lines += ["## Provenance", "", "How each result was made (each folder's provenance.json has the whole record):", ""]
+    for label, key in (("MPS run", "mps"), ("interFoam case", "interFoam"), ("this comparison", "comparison")):
+        lines += [f"- {label}: " + "; ".join(markdown_text(x) for x in footer_lines(c.get("provenance", {}).get(key)))]
+    lines.append("")
     return "\n".join(lines)
+
+
+def _window_cell(result: dict) -> str:
+    """The averaging window of one solver: its span, whether settled, each series' MSER-5 cut."""
+    a, b = result["developed_period_s"]
+    w = result.get("steady_state")
+    if not w:
+        return f"{a:g}-{b:g} (from fishway.developed_from)"
+    cuts = ", ".join(f"{markdown_text(k)} {v:.1f}" for k, v in w["detected_s"].items())
+    return f"{a:g}-{b:g} ({'settled' if w['settled'] else '**not settled**'}; MSER-5: {cuts})"
 
 
 def _html(md: str, title: str) -> str:

@@ -29,7 +29,16 @@ from concurrent.futures import as_completed as local_as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from fishway import RunFileError, atomic_write, dump_toml, read_json, scene_file_tree
+from fishway import (
+    RunFileError,
+    atomic_write,
+    dump_toml,
+    now_utc,
+    provenance,
+    read_json,
+    scene_file_tree,
+    write_provenance,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULT = "result.json"
@@ -297,6 +306,14 @@ def execute(cases: list[Case], root: str | Path, workers: int | None = None, sch
     ``root`` must then be one the workers see (a shared file system)."""
     root = Path(root)
     (root / "cases").mkdir(parents=True, exist_ok=True)
+    started = now_utc()
+    threads = {"numba_per_case": THREADS_PER_CASE, "workers": workers or os.cpu_count() or 1}
+
+    def record(ended: str | None, done: int) -> None:  # the sweep's own; each case's run folder has its own
+        write_provenance(root, provenance(label, started, ended, threads=threads, extra={
+            "cases": len(cases), "finished": done, "scheduler": scheduler, "case_ids": [c.id for c in cases]}))
+
+    record(None, 0)
     if retry_failed:
         for c in cases:
             f = root / "cases" / c.id / RESULT
@@ -342,6 +359,7 @@ def execute(cases: list[Case], root: str | Path, workers: int | None = None, sch
                     _collect(results, futures[fut], fut, bar)
     if bar is not None:
         bar.close()
+    record(now_utc(), len(results))
     return [results[c.id] for c in cases]
 
 

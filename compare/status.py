@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import os
-import platform
 import sys
 from pathlib import Path
 
@@ -23,6 +21,7 @@ from fishway import (
     RunFileError,
     atomic_write,
     front_error,
+    host,
     read_csv_rows,
     read_json,
     run_command,
@@ -44,13 +43,8 @@ COLUMN_WIDTH = 0.146
 
 
 def _machine() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return f"{line.split(':', 1)[1].strip()}, {len(os.sched_getaffinity(0))} cores"
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    h = host()
+    return f"{h['cpu_model']}, {h['usable_cores']} cores"
 
 
 def _fishway_figures(case: Path) -> dict:

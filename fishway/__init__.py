@@ -42,7 +42,26 @@ from ._measures import (
     surface_summary,
     weir_coefficient,
 )
-from ._pictures import draw_weirs, fishway_pictures, pyplot, save_png
+from ._pictures import draw_weirs, fishway_pictures, mark_steady, pyplot, save_png
+from ._provenance import (
+    PROVENANCE,
+    cpu_model,
+    footer_lines,
+    host,
+    now_utc,
+    provenance,
+    read_provenance,
+    write_provenance,
+)
+from ._render import (
+    cell_dataset,
+    field_panels,
+    offscreen_pyvista,
+    particle_dataset,
+    shared_limits,
+    speed_animation,
+    water_top,
+)
 from ._run_folder import RunDirectory
 from ._scene import (
     SOLVERS,
@@ -77,11 +96,31 @@ from ._scene import (
 )
 from ._signals import StopRequest
 from ._snapshot import Snapshot
-from ._text import html_text, markdown_code, markdown_text, plot_text, toml_string
+from ._steady import mser_truncation, steady_state_line, steady_window
+from ._text import html_text, markdown_code, markdown_text, plot_text
 from ._validation import RELEASE_SHIFT_T, best_release_shift, front_error, martin_moyce
 from ._water import check_same_geometry, geometry_mismatch, read_water, write_water
 
 __all__ = [
+    "water_top",
+    "shared_limits",
+    "speed_animation",
+    "particle_dataset",
+    "offscreen_pyvista",
+    "field_panels",
+    "cell_dataset",
+    "mark_steady",
+    "steady_window",
+    "steady_state_line",
+    "mser_truncation",
+    "write_provenance",
+    "read_provenance",
+    "provenance",
+    "now_utc",
+    "host",
+    "footer_lines",
+    "cpu_model",
+    "PROVENANCE",
     "Collision",
     "Effects",
     "Fishway",
@@ -169,7 +208,6 @@ __all__ = [
     "surface_profile",
     "surface_summary",
     "to_jsonable",
-    "toml_string",
     "weir_coefficient",
     "write_atomically",
     "write_csv",

@@ -29,6 +29,7 @@ import numpy as np
 
 from ._scene import Scene
 from ._snapshot import Snapshot
+from ._steady import steady_window
 
 REGIME_THRESHOLD = 0.02
 """R above which the flow is classified plunging: the floor flow runs downstream (module docstring)
@@ -283,23 +284,31 @@ def surface_summary(xb: np.ndarray, eta_mean: np.ndarray, eta_std: np.ndarray) -
 
 
 def analyse(scene: Scene, rows: list[dict], snapshots: Iterable[Snapshot], n0: float) -> dict:
-    """The developed-period measurements of a fishway run (means over t >= developed_from).
+    """The developed-period measurements of a fishway run: means over the averaging window, which
+    starts where the crest discharge and the kinetic energy have settled (``fishway._steady``), not
+    before ``fishway.developed_from``.
 
     ``rows`` are the series rows (dicts), ``snapshots`` the fluid states at the output times.
     """
     fw = scene.fishway
     d0 = scene.geometry.d0
     g = abs(scene.effects.gravity.acceleration[1]) if scene.effects.gravity else 9.81
-    t_dev = fw.developed_from
     L = fw.pool_length
     t = np.array([r["t"] for r in rows], float)
-    dev = t >= t_dev - 1e-9
-    if dev.sum() < 3:
-        raise ValueError(f"fewer than 3 output times after fishway.developed_from = {t_dev} s")
-    i0 = int(np.argmax(dev))
-    ta, tb = t[i0], t[-1]
     crest = np.array([r["crest_crossings"] for r in rows], float)
     mid = np.array([r["mid_crossings"] for r in rows], float)
+    if len(t) < 2:
+        raise ValueError("fewer than 2 output times: no discharge series")
+    steady = steady_window(t[1:], {"q_crest": np.diff(crest) * d0 * d0 / np.diff(t),
+                                   "kinetic_energy": np.array([r["kinetic_energy"] for r in rows[1:]], float)},
+                           fw.developed_from)
+    t_dev = steady["start_s"]
+    dev = t >= t_dev - 1e-9
+    if dev.sum() < 3:
+        raise ValueError(f"fewer than 3 output times after the averaging window's start, {t_dev:g} s "
+                         f"(fishway.developed_from = {fw.developed_from:g} s)")
+    i0 = int(np.argmax(dev))
+    ta, tb = t[i0], t[-1]
     q_crest = (crest[-1] - crest[i0]) * d0 * d0 / (tb - ta)
     q_mid = (mid[-1] - mid[i0]) * d0 * d0 / (tb - ta)
     # Spread: the standard deviation of q over 1 s windows of the developed period.
@@ -332,6 +341,7 @@ def analyse(scene: Scene, rows: list[dict], snapshots: Iterable[Snapshot], n0: f
     measures = flow_measures(fw, field, float(u_crest.mean()), xb, eta_mean)
     return {
         "developed_period_s": [float(ta), float(tb)],
+        "steady_state": steady,
         "snapshots": field.frames,
         **discharge_summary(q_crest, q_mid, windows),
         "q_crest_velocity": float(q_vel.mean()),

@@ -94,6 +94,16 @@ def surface_profile(result: dict, fw, path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def mark_steady(ax, window: dict | None, color: str = "k", who: str = "") -> None:
+    """The averaging window's detected start (``fishway._steady``) as a dashed line on a q(t) plot."""
+    if not window:
+        return
+    per = ", ".join(f"{k} {v:.1f} s" for k, v in window["detected_s"].items())
+    state = "settled" if window["settled"] else "NOT settled"
+    ax.axvline(window["start_s"], color=color, ls="--", lw=0.8,
+               label=f"{who}averages from {window['start_s']:.1f} s ({state}; MSER-5: {per})")
+
+
 def discharge(rows: list[dict], result: dict, path: Path, title: str) -> None:
     plt = pyplot()
     t = np.array([r["t"] for r in rows])
@@ -104,6 +114,7 @@ def discharge(rows: list[dict], result: dict, path: Path, title: str) -> None:
         ax.plot(t, [r["q_crest_velocity"] for r in rows], lw=0.6, alpha=0.7, label="q, crest velocity x depth")
     a, b = result["developed_period_s"]
     ax.hlines(result["q_crest"], a, b, colors="k", label=f"developed mean {result['q_crest']:.4f} m^2/s")
+    mark_steady(ax, result.get("steady_state"))
     ax.set_xlabel("t (s)")
     ax.set_ylabel("q (m^2/s)")
     ax.set_title(f"{title}: discharge per unit width, Qt = {result['Qt']:.3f}", fontsize=9)

@@ -30,6 +30,8 @@ from ._files import (
     write_json,
 )
 from ._folders import folder_tool
+from ._provenance import PROVENANCE, write_provenance
+from ._render import offscreen_pyvista, particle_dataset
 from ._snapshot import Snapshot
 
 
@@ -42,7 +44,7 @@ class RunDirectory:
     FRAMES = "frames"
     INITIAL = "initial_state.npz"
     """Where a run that did not start from the scene's water at rest keeps its initial particles."""
-    OUTPUTS = (SERIES, SUMMARY, CHECKPOINT, PVD, FRAMES, "fishway.json", "pictures")
+    OUTPUTS = (SERIES, SUMMARY, CHECKPOINT, PVD, FRAMES, "fishway.json", "pictures", PROVENANCE)
     """What a run writes after its scene (and initial state): cleared when a run starts again."""
 
     def __init__(self, path: str | Path):
@@ -87,6 +89,10 @@ class RunDirectory:
         lines += ["  </Collection>", "</VTKFile>", ""]
         atomic_write(self.path / self.PVD, "\n".join(lines))
         return frames
+
+    def write_provenance(self, record: dict) -> None:
+        """provenance.json: how this run was made (``fishway.provenance``), earlier sessions kept."""
+        write_provenance(self.path, record)
 
     def write_summary(self, summary: dict) -> None:
         write_json(self.path / self.SUMMARY, summary)
@@ -139,6 +145,23 @@ class RunDirectory:
         if not path.exists():
             raise FileNotFoundError(f"{path}: no series (not a run folder?)")
         return read_csv_rows(path, "the run's series")
+
+    def field_frames(self, d0: float, t_min: float = -math.inf) -> Iterator[tuple[float, object]]:
+        """(t, pyvista point cloud with speed, pressure, vorticity and water) of each frame at
+        t >= t_min, read as one series through pyvista's .pvd reader (``fishway._render``)."""
+        pvd = self.path / self.PVD
+        if not pvd.exists():
+            raise FileNotFoundError(f"{pvd}: no frames (was the run made with run.frames = false?)")
+        pv = offscreen_pyvista()
+        reader = pv.get_reader(str(pvd))
+        for t in reader.time_values:
+            if t < t_min - 1e-9:
+                continue
+            reader.set_active_time_value(t)
+            grid = reader.read()[0]
+            kind = np.asarray(grid.point_data["kind"])
+            yield float(t), particle_dataset(np.asarray(grid.points)[:, :2], np.asarray(grid.point_data["velocity"]),
+                                             np.asarray(grid.point_data["pressure"]), (kind == 0).astype(float), d0)
 
     def read_frames(self, t_min: float = -math.inf) -> Iterator[Snapshot]:
         """The fluid particles of each frame at t >= t_min, in time order (every one, spray too)."""

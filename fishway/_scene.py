@@ -18,8 +18,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import tomli_w
+
 from ._files import RunFileError, read_text
-from ._text import toml_string
 from .closures import CLOSURES
 
 
@@ -323,8 +324,9 @@ class Fishway:
     top: float
     """Height of the open top above the pool floor (m): fluid above it counts as escaped."""
     developed_from: float = 18.0
-    """Start of the developed period (s) over which means, spreads and the regime are taken
-    (seed: the flow is developed from about 18 s)."""
+    """Earliest start (s) of the averaging window over which means, spreads and the regime are
+    taken; the window starts later where the series settle later (MSER-5, docs/comparison.md),
+    and the interFoam case writes its fields from here on (seed: developed from about 18 s)."""
     quiet_below: float = 0.0
     """Height (m) below which the streaming pool should be nearly still (seed: y < 0.4 m); 0: no check."""
     picture_times: tuple[float, ...] = ()
@@ -756,41 +758,5 @@ def scene_to_tree(s: Any) -> Any:
 
 
 def dump_toml(tree: dict) -> str:
-    """Write a scene tree as TOML (the subset scenes use: tables, arrays of tables, scalars)."""
-    lines: list[str] = []
-
-    def scalar(v: Any) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):
-            return toml_string(v)
-        if isinstance(v, float):
-            return repr(v)
-        if isinstance(v, list):
-            return "[" + ", ".join(scalar(x) for x in v) + "]"
-        return str(v)
-
-    def is_table_array(v: Any) -> bool:
-        return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
-
-    def emit(table: dict, prefix: str) -> None:
-        plain = {k: v for k, v in table.items() if not isinstance(v, dict) and not is_table_array(v)}
-        if prefix and (plain or not any(isinstance(v, dict) or is_table_array(v) for v in table.values())):
-            lines.append(f"[{prefix}]")
-        for k, v in plain.items():
-            lines.append(f"{k} = {scalar(v)}")
-        if plain or prefix:
-            lines.append("")
-        for k, v in table.items():
-            name = f"{prefix}.{k}" if prefix else k
-            if isinstance(v, dict):
-                emit(v, name)
-            elif is_table_array(v):
-                for item in v:
-                    lines.append(f"[[{name}]]")
-                    for kk, vv in item.items():
-                        lines.append(f"{kk} = {scalar(vv)}")
-                    lines.append("")
-
-    emit(tree, "")
-    return "\n".join(lines)
+    """A scene tree as TOML text (tomli-w), which ``tomllib`` reads back as the same tree."""
+    return tomli_w.dumps(tree)

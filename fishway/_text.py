@@ -35,25 +35,3 @@ def markdown_code(text: object) -> str:
 def plot_text(text: object) -> str:
     """For a matplotlib title or label: '$' would start mathtext (and a bad formula raises)."""
     return " ".join(str(text).split()).replace("$", r"\$")
-
-
-def toml_string(text: str) -> str:
-    """A TOML basic string that reads back as ``text`` (newlines, quotes, control characters)."""
-    out = []
-    for ch in text:
-        code = ord(ch)
-        if ch == "\\":
-            out.append("\\\\")
-        elif ch == '"':
-            out.append('\\"')
-        elif ch == "\n":
-            out.append("\\n")
-        elif ch == "\t":
-            out.append("\\t")
-        elif ch == "\r":
-            out.append("\\r")
-        elif code < 0x20 or code == 0x7F:
-            out.append(f"\\u{code:04x}")
-        else:
-            out.append(ch)
-    return '"' + "".join(out) + '"'

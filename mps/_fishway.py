@@ -27,6 +27,7 @@ from fishway import (
     picture_times,
     plot_text,
     section_crossings,
+    steady_state_line,
     write_json,
 )
 
@@ -102,5 +103,6 @@ def analyse_run(run_dir: str | Path, log=print) -> dict:
         + (f", quiet ratio {out['quiet_speed_ratio']:.3f}" if out["quiet_speed_ratio"] is not None else "")
         + (f", still below y = {out['still_layer_top']:.2f} m" if out["still_layer_top"] is not None else "")
     )
+    log(steady_state_line(out["steady_state"]))
     log(f"pictures in {pdir}/ (velocity.png, surface.png, discharge.png, mean_velocity.png); fishway.json")
     return out

@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from fishway import (
@@ -27,6 +28,8 @@ from fishway import (
     claim_folder,
     dump_toml,
     folder_tool,
+    now_utc,
+    provenance,
     read_json,
     scene_file_tree,
 )
@@ -498,6 +501,9 @@ class Simulation:
             self._begin()
         clock = _Clock(self)
         status = "running"
+        started = now_utc()
+        self._t_session_start = self.t
+        self._write_provenance(started, None)
         stop = StopRequest()
         try:
             with stop:
@@ -523,9 +529,17 @@ class Simulation:
                 if status in ("running", "interrupted", "completed"):
                     self.checkpoint()
                 self.out.write_summary(summary)
+                self._write_provenance(started, now_utc(), status)
         if status == "interrupted":
             raise RunInterrupted(stop.name, stop.exit_code, self.t, self.steps)
         return summary
+
+    def _write_provenance(self, started: str, ended: str | None, status: str = "running") -> None:
+        """This session's record in provenance.json (at its start, and again at its end)."""
+        if self.out is not None:
+            self.out.write_provenance(provenance(
+                "mps", started, ended, scene=scene_file_tree(self.scene), threads={"numba": numba.get_num_threads()},
+                extra={"status": status, "t_start": self._t_session_start, "t_end": self.t, "steps": self.steps}))
 
     def _begin(self) -> None:
         """t = 0: the scene and the plan written, the first row, the first checkpoint."""

@@ -5,13 +5,16 @@ closed dam-break tank of a tank scene and the N-pool cascade that cross-checks t
 from ._build import build_case, load_fishway_scene
 from ._cascade import CascadeMesh, build_cascade_case
 from ._case import CASE_FORMAT, read_case_info
-from ._foam import FoamError, have_openfoam
+from ._fields import CaseFields
+from ._foam import FoamError, have_openfoam, openfoam_version
 from ._mesh import CaseError, PoolMesh, split_gravity
 from ._results import water_snapshots
 from ._run import FoamInterrupted, run_case
 
 __all__ = [
+    "openfoam_version",
     "CASE_FORMAT",
+    "CaseFields",
     "CascadeMesh",
     "CaseError",
     "FoamError",

@@ -185,12 +185,3 @@ def write_turbulence(case: Path, scene: Scene, dx: float) -> None:
             sol["solvers", name] = {"solver": "smoothSolver", "smoother": "symGaussSeidel", "tolerance": 1e-8,
                                     "relTol": 0}
     sol["PIMPLE", "momentumPredictor"] = True
-
-
-def cell_centres(case: Path) -> np.ndarray:
-    """(n, 2) cell centres (m), written once by ``postProcess -func writeCellCentres``."""
-    path = case / "constant" / "C"
-    if not path.exists():
-        path = case / "0" / "C"
-    c = np.asarray(FoamFieldFile(path).internal_field, float)
-    return c[:, :2]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import shutil
 import subprocess
@@ -28,6 +29,28 @@ def foam_env(case: Path | None = None) -> dict[str, str]:
     if case is not None:
         env["PWD"] = str(Path(case).resolve())  # else OpenFOAM warns on every rank that PWD is not the cwd
     return env
+
+
+@functools.cache
+def openfoam_version() -> str | None:
+    """The OpenFOAM that ``interFoam`` on PATH is, from its ``-help`` banner ("Using: OpenFOAM-
+    (1912)", "Build: (patch=200626)"), as "v1912 (patch=200626)"; None without interFoam."""
+    exe = shutil.which("interFoam")
+    if exe is None:
+        return None
+    try:
+        r = subprocess.run([exe, "-help"], capture_output=True, text=True, timeout=60, env=foam_env(), cwd="/")
+    except (OSError, subprocess.SubprocessError):
+        return f"unknown ({exe})"
+    version = build = None
+    for line in r.stdout.splitlines():
+        if line.startswith("Using:") and "(" in line:
+            version = "v" + line.split("(", 1)[1].split(")", 1)[0].strip()
+        elif line.startswith("Build:") and "(" in line:
+            build = line.split("(", 1)[1].split(")", 1)[0].strip()
+    if version is None:
+        return f"unknown ({exe})"
+    return version + (f" ({build})" if build else "")
 
 
 def have_openfoam() -> bool:

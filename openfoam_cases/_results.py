@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Iterator
 
 import numpy as np
-from foamlib import FoamFieldFile
 
 from fishway import (
     Snapshot,
@@ -32,6 +31,8 @@ from fishway import (
     picture_times,
     plot_text,
     regime_index,
+    steady_state_line,
+    steady_window,
     surface_summary,
     weir_coefficient,
     write_csv,
@@ -39,9 +40,9 @@ from fishway import (
     write_water,
 )
 
-from ._build import cell_centres
 from ._case import read_case_info
-from ._foam import FoamError, time_dirs
+from ._fields import CaseFields
+from ._foam import FoamError
 
 SUMMARY = "summary.json"
 SERIES = "series.csv"
@@ -120,21 +121,14 @@ def surface_profile(points: np.ndarray, bins: np.ndarray) -> np.ndarray:
 
 def water_snapshots(case: str | Path, t_min: float = -math.inf) -> Iterator[Snapshot]:
     """The water cells (alpha >= 0.5) of a case at its written times >= t_min: their centres and
-    velocity, one snapshot a time folder."""
+    velocity, one snapshot a time folder (read with pyvista's OpenFOAM reader, ``CaseFields``)."""
     case = Path(case)
     dx = float(read_case_info(case)["dx"])
-    centres = cell_centres(case)
-    for t, d in time_dirs(case):
-        if t < t_min - 1e-9:
-            continue
-        alpha = np.asarray(FoamFieldFile(d / "alpha.water").internal_field, float)
-        u = np.asarray(FoamFieldFile(d / "U").internal_field, float)
-        if alpha.ndim == 0:
-            alpha = np.full(len(centres), float(alpha))
-        if u.ndim == 1:
-            u = np.tile(u, (len(centres), 1))
-        wet = alpha >= 0.5
-        yield Snapshot(t=t, pos=centres[wet], vel=u[wet, :2], solver="interFoam", spacing=dx)
+    fields = CaseFields(case)
+    for t in fields.times(t_min):
+        centres, f = fields.cell_arrays(t, ("alpha.water", "U"))
+        wet = f["alpha.water"] >= 0.5
+        yield Snapshot(t=t, pos=centres[wet], vel=f["U"][wet, :2], solver="interFoam", spacing=dx)
 
 
 def export_water(case: str | Path, time: float, out: str | Path, force: bool = False) -> Path:
@@ -202,11 +196,14 @@ def summarise(case: str | Path, log=print) -> dict:
         rows.append(row)
     write_csv(case / SERIES, rows)
 
-    # The developed period.
-    t_dev = fw.developed_from
+    # The averaging window: where the crest discharge has settled, not before developed_from (the
+    # fields are written from there on).
+    steady = steady_window(t_out[1:], {"q_crest": np.array([r["q_crest"] for r in rows[1:]])}, fw.developed_from)
+    t_dev = steady["start_s"]
     ta, tb = max(t_dev, 0.0), t_end
     if tb - ta < 2 * dt_out:
-        raise FoamError(f"{case}: the run ended at {t_end:g} s, too soon after fishway.developed_from = {t_dev:g} s")
+        raise FoamError(f"{case}: the run ended at {t_end:g} s, too soon after the averaging window's start "
+                        f"{t_dev:g} s (fishway.developed_from = {fw.developed_from:g} s)")
     vol_c = lambda t: float(np.interp(t, tc, vc)) / dz  # noqa: E731
     q_crest = (vol_c(tb) - vol_c(ta)) / (tb - ta)
     q_mid = (float(np.interp(tb, tm, vm)) - float(np.interp(ta, tm, vm))) / dz / (tb - ta)
@@ -250,6 +247,7 @@ def summarise(case: str | Path, log=print) -> dict:
         "water_area_change": (a1 - a0) / a0,
         "max_abs_water_area_change": float(np.max(np.abs(volume[:, 1] / dz - a0)) / a0),
         "developed_period_s": [float(ta), float(tb)],
+        "steady_state": steady,
         "snapshots": field.frames,
         **discharge_summary(q_crest, q_mid, windows),
         "u_crest": u_crest,
@@ -266,6 +264,7 @@ def summarise(case: str | Path, log=print) -> dict:
         f"(R = {summary['R']:.2f}); water area change {100 * summary['water_area_change']:+.2f} %; "
         f"{steps} steps in {info['wall_time_s']:.0f} s"
     )
+    log(steady_state_line(steady))
     return summary
 
 

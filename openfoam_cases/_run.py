@@ -21,10 +21,28 @@ from pathlib import Path
 
 from foamlib import FoamFile
 
-from fishway import FolderLock, StopRequest, check_memory, write_json
+from fishway import (
+    FolderLock,
+    StopRequest,
+    check_memory,
+    now_utc,
+    provenance,
+    read_scene_tree,
+    write_json,
+    write_provenance,
+)
 
 from ._case import BASE_BYTES_PER_RANK, BYTES_PER_CELL, CASE_INFO, read_case_info
-from ._foam import FoamError, foam_env, foam_run, log_tail, mpirun_prefix, require_openfoam, time_dirs
+from ._foam import (
+    FoamError,
+    foam_env,
+    foam_run,
+    log_tail,
+    mpirun_prefix,
+    openfoam_version,
+    require_openfoam,
+    time_dirs,
+)
 from ._mesh import CaseError
 
 CHECKPOINT_INTERVAL = 1.0
@@ -425,16 +443,34 @@ def run_case(case: str | Path, np: int = 1, progress: bool = True, log=print) ->
         raise CaseError(f"--np: a {kind} case runs on one rank")
     require_openfoam()
     lock = _prepare(case, info, np, log)
+    started, status = now_utc(), "failed"
+    _record_provenance(case, started, None, np, "running")
     try:
         if kind in ("cascade", "tank"):
             from ._cascade import summarise_cascade
             from ._tank import summarise_tank
 
             run_serial_to_end(case, info, progress, lock, log)
-            return (summarise_cascade if kind == "cascade" else summarise_tank)(case, log=log)
-        return _run_stages(case, info, np, progress, lock, summarise, log)
+            out = (summarise_cascade if kind == "cascade" else summarise_tank)(case, log=log)
+        else:
+            out = _run_stages(case, info, np, progress, lock, summarise, log)
+        status = "completed"
+        return out
+    except (FoamInterrupted, KeyboardInterrupt):
+        status = "interrupted"
+        raise
     finally:
+        _record_provenance(case, started, now_utc(), np, status)
         lock.release()
+
+
+def _record_provenance(case: Path, started: str, ended: str | None, np: int, status: str) -> None:
+    """provenance.json in the case: this session of interFoam (earlier sessions kept)."""
+    scene_file = case / "scene.toml"
+    scene = read_scene_tree(scene_file) if scene_file.exists() else None
+    write_provenance(case, provenance("interFoam", started, ended, scene=scene, threads={"mpi_ranks": np},
+                                      openfoam=openfoam_version(),
+                                      extra={"status": status, "t_reached": latest_time(case)}))
 
 
 def _run_stages(case: Path, info: dict, np: int, progress: bool, lock: FolderLock, summarise, log) -> dict:

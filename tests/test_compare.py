@@ -174,6 +174,59 @@ def test_short_comparison_writes_the_report(compared):
 
 
 @needs_foam
+def test_the_report_shows_both_solvers_fields_rendered_with_pyvista(compared):
+    """Issue 34: four field panels per solver at one time, on the same colour scales, and a GIF of
+    each run's speed over its averaging window, embedded in the report."""
+    from PIL import Image
+
+    root, c = compared
+    r = c["rendered"]
+    for name in ("mps", "interFoam"):
+        png = Image.open(root / "pictures" / r[f"fields_{name}"])
+        assert png.size == (1100, 700)
+        # Not a blank canvas: the panels hold many colours (a colour map over the water).
+        assert len(png.convert("RGB").getcolors(maxcolors=1 << 20)) > 50
+        gif = Image.open(root / "pictures" / r[f"animation_{name}"])
+        assert gif.n_frames >= 2  # every output time of the averaging window (1-1.5 s here)
+    html = (root / "report.html").read_text()
+    for f in ("fields_mps.png", "fields_interFoam.png", "animation_mps.gif", "animation_interFoam.gif"):
+        assert f'src="pictures/{f}"' in html
+
+
+@needs_foam
+def test_every_folder_of_the_comparison_records_its_provenance(compared):
+    """Issue 34: provenance.json in the MPS run, the interFoam case and the comparison: the commit,
+    versions, host, threads, the resolved scene, the command, start and end; the report's footer."""
+    import fishway
+
+    root, c = compared
+    for folder, tool in ((root / "mps", "mps"), (root / "vof", "interFoam"), (root, "comparison")):
+        p = json.loads((folder / "provenance.json").read_text())
+        assert p["tool"] == tool and p["started"] <= p["ended"]
+        assert p["packages"]["numpy"] == np.__version__ and p["python"].count(".") == 2
+        assert p["host"]["cpu_count"] >= 1 and p["command"] and p["scene"]["scene"]["name"] == "plunging"
+        assert set(p["source"]) == {"commit", "dirty", "changed_files"}
+    assert json.loads((root / "mps" / "provenance.json").read_text())["threads"]["numba"] >= 1
+    vof = json.loads((root / "vof" / "provenance.json").read_text())
+    assert vof["openfoam"].startswith("v1912") and vof["status"] == "completed"
+    md = (root / "report.md").read_text()
+    assert "## Provenance" in md and md.count("started 2") == 3
+    assert fishway.read_provenance(root / "mps")["scene"] == json.loads((root / "mps" / "provenance.json").read_text())[
+        "scene"]
+
+
+@needs_foam
+def test_each_solvers_averaging_window_is_detected_and_reported(compared):
+    root, c = compared
+    for run in (root / "mps" / "fishway.json", root / "vof" / "summary.json"):
+        w = json.loads(run.read_text())["steady_state"]
+        # The run is 1.5 s from rest: the window starts at the scene's developed_from (1 s) or later.
+        assert w["start_s"] >= w["earliest_s"] == 1.0 and "MSER-5" in w["method"]
+        assert json.loads(run.read_text())["developed_period_s"][0] == pytest.approx(w["start_s"], abs=0.051)
+    assert "| averaging window (s) |" in (root / "report.md").read_text()
+
+
+@needs_foam
 def test_comparison_refuses_runs_of_different_pools(compared, tmp_path):
     from compare import CompareError, compare_runs
 

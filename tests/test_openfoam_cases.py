@@ -117,10 +117,11 @@ def test_first_crossing_is_linear_between_centres():
 
 @needs_foam
 def test_dam_break_tank_case_runs_and_measures_the_front(tmp_path):
-    # a/10 (2000 cells) for 0.1 s: the front starts at a exactly, advances, and no water is lost.
+    # a/10 (40 x 80 cells in the 4a x 8a tank) for 0.1 s: the front starts at a exactly, advances,
+    # and no water is lost.
     c = build_case(SCENES / "dam_break.toml", 0.0146, tmp_path / "tank", end_time=0.1)
     info = json.loads((c / "case.json").read_text())
-    assert info["kind"] == "tank" and info["cells"] == 40 * 50
+    assert info["kind"] == "tank" and info["cells"] == 40 * 80
     assert info["water_area_initial"] == pytest.approx(0.146 * 0.292, rel=1e-12)
     r = subprocess.run([sys.executable, "-m", "openfoam_cases", "run", str(c), "--no-progress"],
                        capture_output=True, text=True, cwd=ROOT, timeout=300)

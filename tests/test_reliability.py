@@ -29,7 +29,6 @@ from fishway import (
     markdown_text,
     scene_file_tree,
     scene_from_tree,
-    toml_string,
     write_water,
 )
 from mps import Simulation, SimulationError, load_scene
@@ -454,7 +453,7 @@ def test_frames_that_would_fill_the_disk_are_refused_up_front(tmp_path, monkeypa
 def test_any_string_field_reads_back_from_the_runs_scene_file(text):
     import tomllib
 
-    assert tomllib.loads(f"v = {toml_string(text)}")["v"] == text
+    assert tomllib.loads(dump_toml({"scene": {"description": text}}))["scene"]["description"] == text
 
 
 def test_scene_with_a_newline_in_its_description_resumes(tmp_path):

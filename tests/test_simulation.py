@@ -213,6 +213,18 @@ def test_run_directory_outputs(tmp_path):
     assert {"velocity", "pressure", "number_density", "kind", "free_surface"} <= set(m.point_data)
     assert (tmp_path / "scene.toml").exists() and (tmp_path / "checkpoint.npz").exists()
     assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporaries
+    # The frames are one series pyvista (as ParaView) opens in one call, every output time in it.
+    import pyvista
+
+    reader = pyvista.get_reader(str(tmp_path / "frames.pvd"))
+    assert reader.time_values == pytest.approx([0, 0.01, 0.02, 0.03, 0.04, 0.05])
+    reader.set_active_time_value(0.05)
+    last = reader.read()[0]
+    assert last.n_points == sim.n_total and np.allclose(np.asarray(last.points)[:, :2], sim.pos, atol=1e-12)
+    # provenance.json: the resolved scene, numba's threads, the session's times and state.
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert prov["tool"] == "mps" and prov["status"] == "completed" and prov["t_end"] == pytest.approx(0.05)
+    assert prov["threads"]["numba"] >= 1 and prov["scene"]["geometry"]["d0"] == 0.0146
 
 
 def test_resume_continues_bit_for_bit(tmp_path):
@@ -228,6 +240,10 @@ def test_resume_continues_bit_for_bit(tmp_path):
     assert np.array_equal(resumed.pos, full.pos) and np.array_equal(resumed.vel, full.vel)
     rows = list(csv.DictReader(open(tmp_path / "series.csv")))
     assert len(rows) == 7
+    # Each session of the run in provenance.json: the resumed one on top, the first kept.
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert prov["t_start"] == pytest.approx(0.03) and prov["status"] == "completed"
+    assert [e["t_end"] for e in prov["earlier_sessions"]] == pytest.approx([0.03])
 
 
 def test_cli_run_and_refuses_to_overwrite(tmp_path):

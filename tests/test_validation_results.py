@@ -102,6 +102,20 @@ def test_fishway_discharge_sections_agree(fishway_run):
     assert fw["q_crest_velocity"] == pytest.approx(fw["q_crest"], rel=0.25)
 
 
+@pytest.mark.parametrize("solver", ["mps", "vof"])
+def test_fishway_averages_a_settled_flow(fishway_run, solver):
+    """The averaging window of each solver (fishway._steady): no series drifts over it (a
+    two-sided 1 % test: a stationary window fails it once in a hundred runs)."""
+    name = fishway_run[0]
+    path = RESULTS / name / solver / ("fishway.json" if solver == "mps" else "summary.json")
+    if not path.exists():
+        pytest.fail(f"{path} missing: run `make {name}` first")
+    w = json.loads(path.read_text())["steady_state"]
+    print(f"{name} {solver}: averages from {w['start_s']:.1f} s, MSER-5 {w['detected_s']}, drift t "
+          + ", ".join(f"{k} {r['t']:.2f} (critical {r['critical']:.2f})" for k, r in w["drift"].items() if r))
+    assert w["settled"], f"{name} {solver}: the flow drifts over its averaging window {w['drift']}"
+
+
 def test_plunging_regime():
     _, fw, _ = _fishway("plunging")
     print(f"plunging: Qt = {fw['Qt']:.3f}, R = {fw['R']:.2f} ({fw['regime']}), x_impact = {fw['x_impact']:.3f} m, "
