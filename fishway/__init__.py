@@ -24,6 +24,14 @@ from ._files import (
     write_json,
 )
 from ._folders import FolderLock, claim_folder, folder_tool, mark_folder
+from ._gauges import (
+    SERIES_COLUMNS,
+    Column,
+    level_gauge_x,
+    missing_columns,
+    series_columns_markdown,
+    velocity_gauge_points,
+)
 from ._machine import TooLargeError, available_memory, check_disk, check_memory, free_disk
 from ._measures import (
     HEAD_SECTION,
@@ -102,6 +110,12 @@ from ._validation import RELEASE_SHIFT_T, best_release_shift, front_error, marti
 from ._water import check_same_geometry, geometry_mismatch, read_water, write_water
 
 __all__ = [
+    "velocity_gauge_points",
+    "series_columns_markdown",
+    "missing_columns",
+    "level_gauge_x",
+    "Column",
+    "SERIES_COLUMNS",
     "water_top",
     "shared_limits",
     "speed_animation",

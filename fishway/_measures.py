@@ -299,9 +299,10 @@ def analyse(scene: Scene, rows: list[dict], snapshots: Iterable[Snapshot], n0: f
     mid = np.array([r["mid_crossings"] for r in rows], float)
     if len(t) < 2:
         raise ValueError("fewer than 2 output times: no discharge series")
-    steady = steady_window(t[1:], {"q_crest": np.diff(crest) * d0 * d0 / np.diff(t),
-                                   "kinetic_energy": np.array([r["kinetic_energy"] for r in rows[1:]], float)},
-                           fw.developed_from)
+    series = {"q_crest": np.diff(crest) * d0 * d0 / np.diff(t)}
+    if all("kinetic_energy" in r for r in rows):
+        series["kinetic_energy"] = np.array([r["kinetic_energy"] for r in rows[1:]], float)
+    steady = steady_window(t[1:], series, fw.developed_from)
     t_dev = steady["start_s"]
     dev = t >= t_dev - 1e-9
     if dev.sum() < 3:

@@ -23,11 +23,13 @@ from fishway import (
     analyse,
     crest_velocity,
     fishway_pictures,
+    level_gauge_x,
     load_scene,
     picture_times,
     plot_text,
     section_crossings,
     steady_state_line,
+    velocity_gauge_points,
     write_json,
 )
 
@@ -53,9 +55,19 @@ def fishway_diagnostics(sim: "Simulation") -> dict[str, float]:
         q_mid = (mid - prev["mid_crossings"]) * d0 * d0 / dt
     u_crest, q_vel = crest_velocity(pos, vel, fw, d0)
     g = abs(sim.scene.effects.gravity.acceleration[1]) if sim.scene.effects.gravity else 9.81
-    x_m = fw.mid_pool_x
-    col = np.abs(pos[:, 0] - x_m) < d0
-    level = float(pos[col, 1].max() + 0.5 * d0) if col.any() else 0.0
+    in_span = int(((pos[:, 0] >= 0.0) & (pos[:, 0] < L)).sum())
+    levels = {}
+    for name, x in level_gauge_x(fw).items():  # the top particle within d0 of x, plus half a spacing
+        col = np.abs(pos[:, 0] - x) < d0
+        levels[name] = float(pos[col, 1].max() + 0.5 * d0) if col.any() else math.nan
+    probes = {}
+    re = sim.consts.re_nd
+    for name, (x, y) in velocity_gauge_points(fw).items():  # kernel-weighted mean of the particles within re
+        r = np.hypot(pos[:, 0] - x, pos[:, 1] - y)
+        near = r < re
+        w = re / np.maximum(r[near], 1e-3 * d0) - 1.0
+        u = (w[:, None] * vel[near]).sum(axis=0) / w.sum() if near.any() else np.full(2, math.nan)
+        probes[f"u_{name}"], probes[f"v_{name}"] = float(u[0]), float(u[1])
     return {
         "crest_crossings": crest,
         "mid_crossings": mid,
@@ -64,8 +76,10 @@ def fishway_diagnostics(sim: "Simulation") -> dict[str, float]:
         "q_crest_velocity": q_vel,
         "u_crest": u_crest,
         "Qt": q_crest / (fw.slope * L**1.5 * math.sqrt(g)),
-        "level_mid_pool": level,
-        "in_span": int(((pos[:, 0] >= 0.0) & (pos[:, 0] < L)).sum()),
+        "water_area": in_span * d0 * d0,
+        **levels,
+        **probes,
+        "in_span": in_span,
     }
 
 

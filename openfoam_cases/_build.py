@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from foamlib import FoamFieldFile, FoamFile
 
-from fishway import Scene, SceneError, dump_toml, load_scene, scene_file_tree, write_json
+from fishway import Scene, SceneError, dump_toml, load_scene, scene_file_tree, velocity_gauge_points, write_json
 from fishway.closures import CLOSURES
 
 from ._case import (
@@ -95,6 +95,10 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     cd["endTime"] = t_end
     cd["writeInterval"] = float(scene.run.output_interval)
     cd["functions", "freeSurface", "writeInterval"] = float(scene.run.output_interval)
+    cd["functions", "waterKineticEnergy", "writeInterval"] = float(scene.run.output_interval)
+    cd["functions", "gauges", "writeInterval"] = float(scene.run.output_interval)
+    cd["functions", "gauges", "probeLocations"] = [[float(x), float(y), 0.5 * dx]
+                                                   for x, y in velocity_gauge_points(fw).values()]
 
     # Mid-pool section: the cell-face line nearest to the MPS mid-pool x, oriented +x.
     x_mid = round(fw.mid_pool_x / dx) * dx

@@ -216,8 +216,8 @@ def _write(case: Path, scene: Scene, mesh: CascadeMesh, inflow: float, end_time,
     cd["writeInterval"] = t_end / math.ceil(t_end)  # restart points about 1 s apart, the end time one of them
     cd["functions", "freeSurface", "writeInterval"] = float(scene.run.output_interval)
     functions = dict(cd["functions"])
-    for name in ("readURef", "crest", "crestDepth", "midPool"):
-        functions.pop(name, None)
+    for name in ("readURef", "crest", "crestDepth", "midPool", "magSqrU", "waterKineticEnergy", "gauges"):
+        functions.pop(name, None)  # the periodic pool's measures; the cascade has its own below
     actions = []
     L, D, P, eps = fw.pool_length, fw.drop, fw.weir_height, 0.25 * dx
     for i in range(mesh.pools):

@@ -21,11 +21,13 @@ from ._mesh import CaseError
 TEMPLATE = Path(__file__).parent / "template"
 CASE_INFO = "case.json"
 """What the generator decided (dx, cells, gravity split, sections); read back by run and summary."""
-CASE_FORMAT = {"periodic": 2, "tank": 1, "cascade": 2}
+CASE_FORMAT = {"periodic": 3, "tank": 1, "cascade": 2}
 """What interFoam computes in each kind of generated case, as a number written into its case.json
 (``case_format``; none is 1): bumped whenever the generator changes the physics of that kind, so a
 finished run of an older case is known as stale (the accuracy sweep runs it again).  periodic 2 and
-cascade 2: the air held at rest along the slope (``_build.slope_forces``) and the inlet band."""
+cascade 2: the air held at rest along the slope (``_build.slope_forces``) and the inlet band;
+periodic 3: the gauges every fishway series shares (``fishway.SERIES_COLUMNS``: the water's
+kinetic energy, the velocity probes), whose outputs an older case lacks."""
 
 
 def check_end_time(end_time: float | None) -> None:

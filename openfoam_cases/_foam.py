@@ -8,6 +8,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from foamlib import CalledProcessError, FoamCase
+
 DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
 INSTALL_HINT = (
     "interFoam not found: install OpenFOAM v1912 (Debian/Ubuntu: `apt-get update && apt-get install -y openfoam`; "
@@ -83,14 +85,18 @@ def log_tail(path: Path, lines: int = 25) -> str:
 
 
 def foam_run(args: list[str], case: Path, log_name: str) -> None:
-    """Run one OpenFOAM utility in ``case`` with its output in ``case/log.<log_name>``; a non-zero
-    exit raises :class:`FoamError` with the log's last lines."""
+    """Run one OpenFOAM utility in ``case`` through foamlib's case runner (``FoamCase.run``), with its
+    output in ``case/log.<log_name>``; a non-zero exit raises :class:`FoamError` with the log's last
+    lines.  The environment the binaries need (``foam_env``) is set in this process for it."""
     require_openfoam()
-    log = case / f"log.{log_name}"
-    with open(log, "w") as f:
-        proc = subprocess.run(args, cwd=case, env=foam_env(case), stdout=f, stderr=subprocess.STDOUT)
-    if proc.returncode != 0:
-        raise FoamError(f"{' '.join(args)} failed in {case} (exit {proc.returncode}); {log}:\n{log_tail(log)}")
+    for key, value in foam_env().items():
+        if key in ("WM_PROJECT_DIR", "OMPI_MCA_btl_vader_single_copy_mechanism"):
+            os.environ.setdefault(key, value)
+    log = Path(case) / f"log.{log_name}"
+    try:
+        FoamCase(case).run([str(a) for a in args], parallel=False, check=True, log=log)
+    except CalledProcessError as e:
+        raise FoamError(f"{' '.join(args)} failed in {case} (exit {e.returncode}); {log}:\n{log_tail(log)}") from None
 
 
 def mpirun_prefix(n: int) -> list[str]:

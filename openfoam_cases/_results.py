@@ -27,6 +27,7 @@ from fishway import (
     discharge_summary,
     fishway_pictures,
     flow_measures,
+    level_gauge_x,
     load_scene,
     picture_times,
     plot_text,
@@ -34,6 +35,7 @@ from fishway import (
     steady_state_line,
     steady_window,
     surface_summary,
+    velocity_gauge_points,
     weir_coefficient,
     write_csv,
     write_json,
@@ -70,6 +72,34 @@ def read_dat(case: Path, name: str) -> np.ndarray:
     return table[np.sort(first)]
 
 
+def read_probes(case: Path, name: str, field: str, points: int) -> np.ndarray:
+    """A ``probes`` function object's table of a vector ``field`` over every restart: rows (t, x0,
+    y0, z0, x1, ...) for ``points`` probes, later starts replacing what an earlier run wrote after
+    them (postProcessing/NAME/<start>/FIELD, lines "t (u v w) (u v w)")."""
+    root = case / "postProcessing" / name
+    starts = sorted((float(p.name), p) for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
+    if not starts:
+        raise FoamError(f"{case}: no output of function object {name!r} in postProcessing/ (did the run start?)")
+    parts = []
+    for k, (_, p) in enumerate(starts):
+        rows = []
+        for line in (p / field).read_text(errors="replace").splitlines() if (p / field).is_file() else ():
+            if line.lstrip().startswith("#") or not line.strip():
+                continue
+            try:
+                values = [float(v) for v in line.replace("(", " ").replace(")", " ").split()]
+            except ValueError:
+                continue  # a line cut short by a stopped solver
+            if len(values) == 1 + 3 * points:
+                rows.append(values)
+        a = np.array(rows, float).reshape(-1, 1 + 3 * points)
+        t_next = starts[k + 1][0] if k + 1 < len(starts) else math.inf
+        parts.append(a[a[:, 0] <= t_next + 1e-12])
+    table = np.concatenate(parts)
+    _, first = np.unique(np.round(table[:, 0], 9), return_index=True)
+    return table[np.sort(first)]
+
+
 def _table(path: Path) -> np.ndarray:
     """A function object's .dat table; a last line cut short by a stopped solver is left out."""
     try:
@@ -93,6 +123,12 @@ def cumulative(table: np.ndarray, column: int, t0: float = 0.0) -> tuple[np.ndar
     t = np.concatenate([[t0], table[:, 0]])
     v = table[:, column]
     return t, np.concatenate([[0.0], np.cumsum(v * np.diff(t))])
+
+
+def _at(table: np.ndarray, t: float, column: int) -> float:
+    """A function object's value at the output time ``t`` (its row within 1e-6 s), NaN if none."""
+    k = int(np.argmin(np.abs(table[:, 0] - t))) if len(table) else -1
+    return float(table[k, column]) if k >= 0 and abs(table[k, 0] - t) < 1e-6 else math.nan
 
 
 def surface_points(case: Path) -> list[tuple[float, np.ndarray]]:
@@ -173,9 +209,13 @@ def summarise(case: str | Path, log=print) -> dict:
     t_out = np.round(np.arange(0.0, t_end + 1e-9, dt_out), 9)
     c_out = np.interp(t_out, tc, vc) / dz
     m_out = np.interp(t_out, tm, vm) / dz
-    iso_lines = surface_points(case)  # read once: the series' mid-pool level and the mean profile
+    iso_lines = surface_points(case)  # read once: the series' surface gauges and the mean profile
     surf = {round(t, 6): pts for t, pts in iso_lines}
-    x_mid = info["x_mid_pool"]
+    gauges_x = level_gauge_x(fw) | {"level_mid_pool": info["x_mid_pool"]}
+    energy = read_dat(case, "waterKineticEnergy")  # t, integral of alpha |U|^2 (m^5/s^2)
+    probe_names = list(velocity_gauge_points(fw))
+    probes = read_probes(case, "gauges", "U", len(probe_names))
+    rho = scene.fluid.density
     rows = []
     for k, t in enumerate(t_out):
         row = {"t": float(t), "water_area": float(np.interp(t, volume[:, 0], volume[:, 1]) / dz) if k else
@@ -189,16 +229,23 @@ def summarise(case: str | Path, log=print) -> dict:
             row["Qt"] = row["q_crest"] / qt_scale
         else:
             row |= {"q_crest": 0.0, "q_mid": 0.0, "u_crest": 0.0, "Qt": 0.0}
+        row["kinetic_energy"] = 0.5 * rho * _at(energy, t, 1) / dz if k else 0.0  # from rest (0/U = 0)
         pts = surf.get(round(float(t), 6))
-        if pts is not None and len(pts):
-            near = np.abs(pts[:, 0] - x_mid) < d0
-            row["level_mid_pool"] = float(pts[near, 1].max()) if near.any() else float("nan")
+        for name, x in gauges_x.items():  # at t = 0 (no iso-line yet) the still fill the case starts from
+            near = np.abs(pts[:, 0] - x) < d0 if pts is not None and len(pts) else None
+            row[name] = (float(pts[near, 1].max()) if near is not None and near.any() else math.nan) if k else float(
+                fw.fill_depth)
+        for j, name in enumerate(probe_names):
+            u = (_at(probes, t, 1 + 3 * j), _at(probes, t, 2 + 3 * j)) if k else (0.0, 0.0)  # from rest
+            row[f"u_{name}"], row[f"v_{name}"] = u
         rows.append(row)
     write_csv(case / SERIES, rows)
 
     # The averaging window: where the crest discharge has settled, not before developed_from (the
     # fields are written from there on).
-    steady = steady_window(t_out[1:], {"q_crest": np.array([r["q_crest"] for r in rows[1:]])}, fw.developed_from)
+    steady = steady_window(t_out[1:], {name: np.array([r[name] for r in rows[1:]]) for name in ("q_crest",
+                                                                                              "kinetic_energy")},
+                           fw.developed_from)
     t_dev = steady["start_s"]
     ta, tb = max(t_dev, 0.0), t_end
     if tb - ta < 2 * dt_out:

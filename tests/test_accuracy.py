@@ -157,25 +157,34 @@ def test_an_interfoam_case_of_an_older_generator_is_stale(tmp_path, recorded, st
     assert scene_changed(case, tmp_path / case.id) is stale
 
 
-@pytest.mark.parametrize(("edit", "stale"), [
-    (("gradient_correction = true", "gradient_correction = false"), False),  # MPS's alone
-    (("density = 1000.0", "density = 998.0"), True),
-    (('solvers = ["interFoam"]', 'solvers = ["mps", "interFoam"]'), False),  # interFoam ran the same closure
-    (('solvers = ["interFoam"]', 'solvers = ["mps"]'), True),  # it ran laminar then
+@pytest.mark.parametrize(("key", "value", "stale"), [
+    ("gradient_correction", False, False),  # MPS's alone
+    ("density", 998.0, True),
+    ("solvers", ["mps", "interFoam"], False),  # interFoam ran the same closure
+    ("solvers", ["mps"], True),  # it ran laminar then
 ])
-def test_an_interfoam_case_is_stale_only_by_what_it_solves(tmp_path, edit, stale):
+def test_an_interfoam_case_is_stale_only_by_what_it_solves(tmp_path, key, value, stale):
     """An interFoam case whose recorded scene differs from today's in MPS's numerics alone, or in
     whether MPS runs the closure too, is still today's case; a change in what it solves (the
     water's density, or a closure it did not run) makes it stale."""
     from fishway import dump_toml, load_scene, scene_file_tree
     from openfoam_cases._case import CASE_FORMAT
 
+    def edit(tree: dict) -> int:  # the key set wherever it sits in the tree: how many places
+        n = 0
+        for k, v in tree.items():
+            if k == key:
+                tree[k], n = value, n + 1
+            elif isinstance(v, dict):
+                n += edit(v)
+        return n
+
     case = Case("plunging", "interFoam", "scenes/plunging.toml", 0.01, 24.0, label="dx 10 mm")
     ran = tmp_path / case.id / "case"
     ran.mkdir(parents=True)
-    text = dump_toml(scene_file_tree(load_scene(ROOT / case.scene, list(case.sets))))
-    assert edit[0] in text
-    ran.joinpath("scene.toml").write_text(text.replace(edit[0], edit[1], 1))
+    tree = scene_file_tree(load_scene(ROOT / case.scene, list(case.sets)))
+    assert edit(tree) == 1
+    ran.joinpath("scene.toml").write_text(dump_toml(tree))
     ran.joinpath("case.json").write_text(json.dumps({"case_format": CASE_FORMAT["periodic"]}))
     assert scene_changed(case, tmp_path / case.id) is stale
 

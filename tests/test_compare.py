@@ -227,6 +227,39 @@ def test_each_solvers_averaging_window_is_detected_and_reported(compared):
 
 
 @needs_foam
+def test_both_solvers_series_follow_the_one_gauge_schema(compared):
+    """Issue 34: the same series.csv columns in both solvers (fishway.SERIES_COLUMNS), with the same
+    units and signs: measured here on the fixture's 1.5 s from rest of the same pool."""
+    import fishway
+
+    root, _ = compared
+    series = {n: fishway.read_csv_rows(root / d / "series.csv", n) for n, d in (("mps", "mps"), ("vof", "vof"))}
+    for name, rows in series.items():
+        assert not fishway.missing_columns(rows[0]), (name, fishway.missing_columns(rows[0]))
+        assert [r["t"] for r in rows] == pytest.approx([0.1 * k for k in range(16)], abs=1e-9)
+        for c in fishway.SERIES_COLUMNS:
+            if not c.name.startswith("level_"):  # a surface gauge may be dry (NaN, said so in docs/series.md)
+                assert all(math.isfinite(r[c.name]) for r in rows), (name, c.name)
+    m, v = series["mps"], series["vof"]
+    # The same pool and fill: the water held agrees to the lattices' rounding of the weir (0.03 m
+    # thick on the d0 = 0.02 m lattice: up to d0 P = 0.0024 m^2 of water, 2.3 %; measured 1.1 %)
+    # and stays constant (a periodic span).
+    assert m[0]["water_area"] == pytest.approx(v[0]["water_area"], rel=0.023)
+    assert all(r["water_area"] == pytest.approx(m[0]["water_area"], rel=0.02) for r in m + v)
+    # Downstream positive: the spilling water crosses the crest in +x in both; the energy grows from
+    # rest in both and is of one size at 1.5 s (both are the same pool accelerating from rest: a
+    # factor 2 apart at most; measured 0.67 MPS / interFoam at 1.5 s, 1.06 at 0.1 s).
+    assert sum(r["q_crest"] for r in m[1:]) > 0 and sum(r["q_crest"] for r in v[1:]) > 0
+    assert m[0]["kinetic_energy"] == v[0]["kinetic_energy"] == 0.0
+    assert 0.5 < m[-1]["kinetic_energy"] / v[-1]["kinetic_energy"] < 2.0
+    # The surface gauges: the still fill at t = 0, within a spacing of it 0.1 s later (measured
+    # 0.176-0.181 m in both).
+    for rows, h in ((m, 0.02), (v, 0.01)):
+        assert rows[0]["level_mid_pool"] == pytest.approx(0.18, abs=1e-9)
+        assert rows[1]["level_mid_pool"] == pytest.approx(0.18, abs=h)
+
+
+@needs_foam
 def test_comparison_refuses_runs_of_different_pools(compared, tmp_path):
     from compare import CompareError, compare_runs
 

@@ -378,8 +378,8 @@ def test_short_fishway_run_end_to_end(short_fishway_run):
     for key in ("head_over_crest", "weir_coefficient", "weir_coefficient_rehbock"):
         assert key in result and key in json.loads((out / "fishway.json").read_text()), key
     # The two sections pass the same water up to what is stored between them, and every crossing is
-    # counted: q_crest - q_mid = (N(2 s) - N(1 s)) d0^2 / 1 s, N the fluid particles in
-    # 0 <= x < x_mid read from the frames.  Exact to the particle (1e-9: the float sums).
+    # counted: q_crest - q_mid = (N(tb) - N(ta)) d0^2 / (tb - ta) over the averaging window, N the
+    # fluid particles in 0 <= x < x_mid read from the frames.  Exact to the particle (1e-9: float sums).
     import meshio
 
     d0, x_mid = 0.02, scene("plunging", "geometry.d0=0.02").fishway.mid_pool_x
@@ -389,7 +389,9 @@ def test_short_fishway_run_end_to_end(short_fishway_run):
         x = m.points[m.point_data["kind"] == 0, 0]
         return int(((x >= 0.0) & (x < x_mid)).sum())
 
-    stored = (between(2.0) - between(1.0)) * d0**2 / 1.0
+    ta, tb = result["developed_period_s"]
+    assert ta >= 1.0 and tb == pytest.approx(2.0)  # from fishway.developed_from or the detected start on
+    stored = (between(tb) - between(ta)) * d0**2 / (tb - ta)
     assert result["q_crest"] - result["q_mid_pool"] == pytest.approx(stored, abs=1e-9)
 
 
