@@ -16,6 +16,13 @@ def test_the_scene_keys_page_is_the_schemas():
     assert (ROOT / "docs" / "scenes.md").read_text() == scene_keys_markdown()
 
 
+def test_the_series_page_is_the_gauge_schemas():
+    """docs/series.md is ``python -m fishway series-columns``'s output (fishway.SERIES_COLUMNS)."""
+    from fishway import series_columns_markdown
+
+    assert (ROOT / "docs" / "series.md").read_text() == series_columns_markdown()
+
+
 def test_readme_is_short_and_its_status_is_generated():
     """README.md: at most 300 lines, its "Where it stands" table the one ``python -m compare.status
     readme`` writes from the committed JSON (never typed by hand)."""
