@@ -123,6 +123,7 @@ bench: $(STAMP) openfoam
 	$(PY) -m bench.bench_dam_break --out bench/results.json --docs docs/speed.md
 	$(PY) -m bench.bench_fishway --scenes plunging --repeats 3 --out bench/fishway.json
 	$(PY) -m bench.bench_fishway --scenes streaming --out bench/fishway.json
+	$(PY) -m bench.bench_fishway_levels --out bench/fishway.json --docs docs/speed.md
 	$(PY) -m bench.bench_vof --scene plunging --dx 0.01 0.005 --out bench/results.json
 
 # README's "Where it stands": the figures of results/ (whatever make plunging, make streaming and

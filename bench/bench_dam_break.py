@@ -71,7 +71,7 @@ def across_for(solved: int) -> int:
     return max(4, round((-28 + math.sqrt(784 + 8 * solved)) / 4))
 
 
-def _busy_seconds() -> float | None:
+def busy_seconds() -> float | None:
     """CPU seconds every process on the machine has taken since boot (``/proc/stat``), or None."""
     try:
         fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
@@ -115,11 +115,11 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
     # The other processes' CPU over all the windows (builds included, which are this process's own):
     # /proc/stat counts in clock ticks, too coarse for one window of a few milliseconds.
     calibration = stream_calibration_ms()  # once a level: the machine's speed before its windows
-    busy0, cpu0, wall0 = _busy_seconds(), time.process_time(), time.perf_counter()
+    busy0, cpu0, wall0 = busy_seconds(), time.process_time(), time.perf_counter()
     while not runs or spent < min_wall:
         runs.append(_window(across, threads, window))
         spent += runs[-1]["wall_s"]
-    wall, cpu, busy1 = time.perf_counter() - wall0, time.process_time() - cpu0, _busy_seconds()
+    wall, cpu, busy1 = time.perf_counter() - wall0, time.process_time() - cpu0, busy_seconds()
     runs.sort(key=lambda r: r["wall_s"])
     out = runs[len(runs) // 2]
     out.update(other_processes_cores=None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall),
@@ -330,15 +330,15 @@ def markdown_table(bench: dict) -> str:
     return "\n".join([*lines, "", TABLE_END])
 
 
-def write_table(page: Path, table: str) -> None:
-    """Replace the bench table between ``TABLE_BEGIN`` and ``TABLE_END`` in ``page`` (atomically)."""
+def write_table(page: Path, table: str, begin: str = TABLE_BEGIN, end: str = TABLE_END) -> None:
+    """Replace the bench table between ``begin`` and ``end`` in ``page`` (atomically)."""
     if not page.is_file():
         raise SystemExit(f"{page}: no such page for the bench table (--docs)")
     text = page.read_text()
-    if TABLE_BEGIN not in text or TABLE_END not in text:
-        raise SystemExit(f"{page}: no bench table markers ({TABLE_BEGIN!r} ... {TABLE_END!r})")
-    head, rest = text.split(TABLE_BEGIN, 1)
-    atomic_write(page, head + table + rest.split(TABLE_END, 1)[1])
+    if begin not in text or end not in text:
+        raise SystemExit(f"{page}: no bench table markers ({begin!r} ... {end!r})")
+    head, rest = text.split(begin, 1)
+    atomic_write(page, head + table + rest.split(end, 1)[1])
 
 
 def _at_least(v, target):

@@ -8,6 +8,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import rich
 from foamlib import CalledProcessError, FoamCase
 
 DEBIAN_PROJECT_DIR = "/usr/share/openfoam"
@@ -92,11 +93,15 @@ def foam_run(args: list[str], case: Path, log_name: str) -> None:
     for key, value in foam_env().items():
         if key in ("WM_PROJECT_DIR", "OMPI_MCA_btl_vader_single_copy_mechanism"):
             os.environ.setdefault(key, value)
-    log = Path(case) / f"log.{log_name}"
+    log = Path(case).resolve() / f"log.{log_name}"  # foamlib joins a relative log path to the case's
+    console = rich.get_console()
+    quiet, console.quiet = console.quiet, True  # foamlib's progress bar: the log has the tool's output
     try:
         FoamCase(case).run([str(a) for a in args], parallel=False, check=True, log=log)
     except CalledProcessError as e:
         raise FoamError(f"{' '.join(args)} failed in {case} (exit {e.returncode}); {log}:\n{log_tail(log)}") from None
+    finally:
+        console.quiet = quiet
 
 
 def mpirun_prefix(n: int) -> list[str]:

@@ -119,6 +119,11 @@ def test_sweep_reuses_finished_cases_and_reports_failures(tmp_path):
     assert again[1]["status"] == "failed"  # a failure is a result too: kept until --retry-failed
     (tmp_path / "cases" / good.id / RESULT).unlink()  # an interrupted case: run again whole
     assert execute([good], tmp_path, workers=1, progress=False)[0]["status"] == "completed"
+    # The sweep's own provenance.json (each case's run folder has the run's): its last session.
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert prov["cases"] == prov["finished"] == 1 and prov["threads"]["workers"] == 1
+    assert len(prov["earlier_sessions"]) == 2 and prov["started"] <= prov["ended"]
+    assert (tmp_path / "cases" / good.id / "run" / "provenance.json").exists()
 
 
 def test_a_case_run_on_another_scene_is_kept_aside_and_run_again(tmp_path):

@@ -60,3 +60,19 @@ def test_one_tiny_run_records_every_figure():
     assert r["window_s"][1] == pytest.approx(0.004)
     assert r["cpu_s"] > 0 and r["wall_s"] > 0 and r["peak_rss_bytes"] > r["rss_after_imports_bytes"] > 0
     assert 0 < sum(r["time_share"].values()) <= 1.0 + 1e-9
+
+
+def test_one_tiny_fishway_window_records_every_figure():
+    """The fishway bench's run (issue 33 item 5): the same figures as the dam break's."""
+    from bench.bench_fishway_levels import TABLE_BEGIN, markdown_table, measure, summarise
+
+    r = measure(0.02, 1, window=(0.0, 0.02))
+    assert r["steps"] >= 2 and r["threads"] == 1 and r["window_s"][1] == pytest.approx(0.02)
+    assert len(r["ppe_iterations"]) == len(r["ppe_residuals"]) == r["steps"]
+    assert max(r["ppe_residuals"]) <= 10 * r["ppe_rtol"]  # the solver's own acceptance: 10x rtol for round-off
+    assert r["cpu_s"] > 0 and r["load_average_before"] >= 0 and r["stream_calibration_ms"] > 0
+    r["busy"], r["sweep"] = None, 0
+    s = summarise([r])
+    assert s["levels"][0]["solved_particles"] == r["solved_particles"] and s["busy_runs"] == []
+    table = markdown_table({"levels": {**s, "machine": {"cpu_model": "x", "cpus": 2}, "measured_on": "today"}})
+    assert table.startswith(TABLE_BEGIN) and f"| 0.02 | {r['solved_particles']:,} | 1 |" in table
