@@ -95,8 +95,10 @@ def _write_case(case: Path, scene: Scene, mesh: PoolMesh, end_time: float | None
     cd["endTime"] = t_end
     cd["writeInterval"] = float(scene.run.output_interval)
     cd["functions", "freeSurface", "writeInterval"] = float(scene.run.output_interval)
-    cd["functions", "waterKineticEnergy", "writeInterval"] = float(scene.run.output_interval)
-    cd["functions", "gauges", "writeInterval"] = float(scene.run.output_interval)
+    for name in ("magSqrU", "waterKineticEnergy", "gauges"):  # computed only at the output times
+        cd["functions", name, "executeInterval"] = float(scene.run.output_interval)
+    for name in ("waterKineticEnergy", "gauges"):
+        cd["functions", name, "writeInterval"] = float(scene.run.output_interval)
     cd["functions", "gauges", "probeLocations"] = [[float(x), float(y), 0.5 * dx]
                                                    for x, y in velocity_gauge_points(fw).values()]
 
