@@ -67,6 +67,8 @@ def read_dat(case: Path, name: str) -> np.ndarray:
             continue
         t_next = starts[k + 1][0] if k + 1 < len(starts) else math.inf
         parts.append(a[a[:, 0] <= t_next + 1e-12])
+    width = max((a.shape[1] for a in parts), default=2)
+    parts = [a for a in parts if a.shape[1] == width]  # a leg whose only line a stopped solver cut short
     table = np.concatenate(parts) if parts else np.zeros((0, 2))
     _, first = np.unique(np.round(table[:, 0], 9), return_index=True)
     return table[np.sort(first)]
