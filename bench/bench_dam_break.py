@@ -153,21 +153,36 @@ def _window(across: int, threads: int, window: float) -> dict:
     cpu = time.process_time() - cpu0
     steps = sim.steps - start_steps
     row = sim.record()  # the window's end, untimed: what the speed must not change
-    shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
-    pr = scene.numerics.pressure
     return {
         "particles_across_column": across,
-        "d0_m": scene.geometry.d0,
+        **window_figures(sim, numba.get_num_threads(), start_t, steps, wall, cpu, load0[0], iterations, residuals),
+        "accuracy_at_window_end": {
+            "front_over_a": row["front_x"] / A,
+            "column_height_over_a": row["column_height"] / A,
+            "pressure_noise_over_rho_g_2a": row["pressure_noise"] / (scene.fluid.density * G * 2 * A),
+        },
+    }
+
+
+def window_figures(sim, threads: int, start_t: float, steps: int, wall: float, cpu: float, load_before: float,
+                   iterations: list[int], residuals: list[float]) -> dict:
+    """The figures every bench run records of its timed window (the fishway bench's too): sizes,
+    threads, wall and CPU time, load, the rates, the stages' shares, the PPE's iterations and
+    true residuals per step."""
+    shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
+    pr = sim.scene.numerics.pressure
+    return {
+        "d0_m": sim.scene.geometry.d0,
         "fluid": sim.n_fluid,
         "solved_particles": sim.n_solve,
         "total_particles": sim.n_total,
-        "threads": numba.get_num_threads(),
+        "threads": threads,
         "window_s": [start_t, sim.t],
         "steps": steps,
         "wall_s": wall,
         "cpu_s": cpu,
         "cpu_per_thread_wall": cpu / (threads * wall),
-        "load_average_before": load0[0],
+        "load_average_before": load_before,
         "load_average_after": os.getloadavg()[0],
         "ms_per_step": 1e3 * wall / steps,
         "particle_steps_per_second": sim.n_solve * steps / wall,
@@ -179,11 +194,6 @@ def _window(across: int, threads: int, window: float) -> dict:
         "ppe_residuals": residuals,
         "ppe_mean_iterations": statistics.fmean(iterations),
         "ppe_max_residual": max(residuals),
-        "accuracy_at_window_end": {
-            "front_over_a": row["front_x"] / A,
-            "column_height_over_a": row["column_height"] / A,
-            "pressure_noise_over_rho_g_2a": row["pressure_noise"] / (scene.fluid.density * G * 2 * A),
-        },
     }
 
 

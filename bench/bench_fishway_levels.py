@@ -17,13 +17,19 @@ import argparse
 import json
 import os
 import resource
-import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from bench.bench_dam_break import busy_reason, busy_seconds, paired_speedup, stream_calibration_ms, write_table
+from bench.bench_dam_break import (
+    busy_reason,
+    busy_seconds,
+    paired_speedup,
+    stream_calibration_ms,
+    window_figures,
+    write_table,
+)
 from fishway import atomic_write, cpu_model, now_utc, provenance
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -64,34 +70,11 @@ def measure(d0: float, threads: int, window: tuple[float, float] = WINDOW_S) -> 
         residuals.append(sim.last_solve.residual)
     wall, cpu, busy1 = time.perf_counter() - wall0, time.process_time() - cpu0, busy_seconds()
     steps = sim.steps - start_steps
-    shares = {k: v[0] / wall for k, v in sim.timers.items() if not k.startswith("effect.")}
-    pr = scene.numerics.pressure
     return {
         "scene": SCENE,
-        "d0_m": d0,
-        "fluid": sim.n_fluid,
-        "solved_particles": sim.n_solve,
-        "total_particles": sim.n_total,
-        "threads": numba.get_num_threads(),
-        "window_s": [start_t, sim.t],
-        "steps": steps,
-        "wall_s": wall,
-        "cpu_s": cpu,
-        "cpu_per_thread_wall": cpu / (threads * wall),
+        **window_figures(sim, numba.get_num_threads(), start_t, steps, wall, cpu, load0[0], iterations, residuals),
         "other_processes_cores": None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall),
-        "load_average_before": load0[0],
-        "load_average_after": os.getloadavg()[0],
         "stream_calibration_ms": calibration,
-        "ms_per_step": 1e3 * wall / steps,
-        "particle_steps_per_second": sim.n_solve * steps / wall,
-        "ns_per_particle_step": 1e9 * wall / (sim.n_solve * steps),
-        "time_share": {k.replace("neighbours", "neighbour_search"): v for k, v in sorted(shares.items())},
-        "ppe_solver": pr.solver,
-        "ppe_rtol": pr.rtol,
-        "ppe_iterations": iterations,
-        "ppe_residuals": residuals,
-        "ppe_mean_iterations": statistics.fmean(iterations),
-        "ppe_max_residual": max(residuals),
         "peak_rss_bytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
     }
 

@@ -50,42 +50,47 @@ SUMMARY = "summary.json"
 SERIES = "series.csv"
 
 
-def read_dat(case: Path, name: str) -> np.ndarray:
-    """A function object's table (time, values...) over every restart: postProcessing/NAME/<start>/*.dat,
-    later starts replacing what an earlier run wrote after them."""
+def _joined_legs(case: Path, name: str, read_leg) -> np.ndarray:
+    """A function object's table over every restart leg (postProcessing/NAME/<start>/): each leg's
+    rows (``read_leg(folder)``, a 2D array or None) up to the next leg's start, which replaces what
+    an earlier run wrote after it; a leg whose only line a stopped solver cut short (fewer columns
+    than the others) is left out."""
     root = case / "postProcessing" / name
     starts = sorted((float(p.name), p) for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
     if not starts:
         raise FoamError(f"{case}: no output of function object {name!r} in postProcessing/ (did the run start?)")
     parts = []
     for k, (_, p) in enumerate(starts):
-        files = sorted(p.glob("*.dat"))
-        if not files:
-            continue
-        a = _table(files[0])
-        if a.size == 0:
+        a = read_leg(p)
+        if a is None or a.size == 0:
             continue
         t_next = starts[k + 1][0] if k + 1 < len(starts) else math.inf
         parts.append(a[a[:, 0] <= t_next + 1e-12])
     width = max((a.shape[1] for a in parts), default=2)
-    parts = [a for a in parts if a.shape[1] == width]  # a leg whose only line a stopped solver cut short
-    table = np.concatenate(parts) if parts else np.zeros((0, 2))
+    parts = [a for a in parts if a.shape[1] == width]
+    table = np.concatenate(parts) if parts else np.zeros((0, width))
     _, first = np.unique(np.round(table[:, 0], 9), return_index=True)
     return table[np.sort(first)]
 
 
+def read_dat(case: Path, name: str) -> np.ndarray:
+    """A function object's table (time, values...) over every restart: postProcessing/NAME/<start>/*.dat."""
+
+    def leg(folder: Path) -> np.ndarray | None:
+        files = sorted(folder.glob("*.dat"))
+        return _table(files[0]) if files else None
+
+    return _joined_legs(case, name, leg)
+
+
 def read_probes(case: Path, name: str, field: str, points: int) -> np.ndarray:
     """A ``probes`` function object's table of a vector ``field`` over every restart: rows (t, x0,
-    y0, z0, x1, ...) for ``points`` probes, later starts replacing what an earlier run wrote after
-    them (postProcessing/NAME/<start>/FIELD, lines "t (u v w) (u v w)")."""
-    root = case / "postProcessing" / name
-    starts = sorted((float(p.name), p) for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
-    if not starts:
-        raise FoamError(f"{case}: no output of function object {name!r} in postProcessing/ (did the run start?)")
-    parts = []
-    for k, (_, p) in enumerate(starts):
+    y0, z0, x1, ...) for ``points`` probes (postProcessing/NAME/<start>/FIELD, lines "t (u v w) (u v w)")."""
+
+    def leg(folder: Path) -> np.ndarray:
         rows = []
-        for line in (p / field).read_text(errors="replace").splitlines() if (p / field).is_file() else ():
+        path = folder / field
+        for line in path.read_text(errors="replace").splitlines() if path.is_file() else ():
             if line.lstrip().startswith("#") or not line.strip():
                 continue
             try:
@@ -94,12 +99,9 @@ def read_probes(case: Path, name: str, field: str, points: int) -> np.ndarray:
                 continue  # a line cut short by a stopped solver
             if len(values) == 1 + 3 * points:
                 rows.append(values)
-        a = np.array(rows, float).reshape(-1, 1 + 3 * points)
-        t_next = starts[k + 1][0] if k + 1 < len(starts) else math.inf
-        parts.append(a[a[:, 0] <= t_next + 1e-12])
-    table = np.concatenate(parts)
-    _, first = np.unique(np.round(table[:, 0], 9), return_index=True)
-    return table[np.sort(first)]
+        return np.array(rows, float).reshape(-1, 1 + 3 * points)
+
+    return _joined_legs(case, name, leg)
 
 
 def _table(path: Path) -> np.ndarray:
