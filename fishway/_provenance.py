@@ -7,6 +7,7 @@ earlier sessions' records under ``earlier_sessions``, newest last."""
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import os
 import platform
@@ -44,14 +45,17 @@ def _git(*args: str) -> str | None:
     return r.stdout.strip() if r.returncode == 0 else None
 
 
+@functools.cache
 def source_state() -> dict:
-    """The project's commit and whether tracked or new (not ignored) files differ from it."""
+    """The project's commit and whether tracked or new (not ignored) files differ from it, read
+    once a process (the code a process runs is what it imported at its start)."""
     commit = _git("rev-parse", "HEAD")
     status = _git("status", "--porcelain", "--untracked-files=normal")
     return {"commit": commit, "dirty": None if status is None else bool(status),
             "changed_files": None if status is None else len(status.splitlines())}
 
 
+@functools.cache
 def package_versions(names: tuple[str, ...] = DEPENDENCIES) -> dict[str, str | None]:
     """Installed versions of ``names`` from their metadata (nothing imported); None if absent."""
     out = {}
@@ -95,9 +99,9 @@ def provenance(tool: str, started: str, ended: str | None = None, scene: dict | 
         "working_directory": os.getcwd(),
         "started": started,
         "ended": ended,
-        "source": source_state(),
+        "source": dict(source_state()),
         "python": platform.python_version(),
-        "packages": package_versions(),
+        "packages": dict(package_versions()),
         "openfoam": openfoam,
         "host": host(),
         "threads": threads or {},

@@ -174,6 +174,8 @@ class Simulation:
         self._dt_last = 0.0
         self._force_rebuild = False
         self._last_checkpoint_wall = time.perf_counter()
+        self._session_started: str | None = None
+        self._t_session_start = 0.0
         self.neighbours.update(self.pos)
         K.number_density(self.pos, self.neighbours.near_arrays, self.n_solve, self.consts.re_nd, self.n)
 
@@ -501,8 +503,9 @@ class Simulation:
             self._begin()
         clock = _Clock(self)
         status = "running"
-        started = now_utc()
-        self._t_session_start = self.t
+        if self._session_started is None:  # one session a Simulation, however many run(until) calls
+            self._session_started, self._t_session_start = now_utc(), self.t
+        started = self._session_started
         self._write_provenance(started, None)
         stop = StopRequest()
         try:

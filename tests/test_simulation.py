@@ -227,6 +227,17 @@ def test_run_directory_outputs(tmp_path):
     assert prov["threads"]["numba"] >= 1 and prov["scene"]["geometry"]["d0"] == 0.0146
 
 
+def test_one_simulation_is_one_session_of_provenance_however_often_it_runs(tmp_path):
+    """The sweeps advance a run in pieces (run(until=...)): one Simulation object is one session."""
+    sim = Simulation(scene("dam_break", "geometry.d0=0.0146", "run.end_time=0.03", "run.frames=false"),
+                     out=tmp_path)
+    for until in (0.01, 0.02):
+        sim.run(until=until)
+    sim.run()
+    prov = json.loads((tmp_path / "provenance.json").read_text())
+    assert "earlier_sessions" not in prov and prov["t_start"] == 0.0 and prov["t_end"] == pytest.approx(0.03)
+
+
 def test_resume_continues_bit_for_bit(tmp_path):
     over = ("geometry.d0=0.0146", "run.end_time=0.06", "run.output_interval=0.01", "run.frames=false")
     full = Simulation(scene("dam_break", *over))
