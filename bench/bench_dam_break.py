@@ -233,11 +233,11 @@ def paired_speedup(runs: list[dict]) -> dict[str, float]:
     return {str(n): statistics.median(v) for n, v in sorted(pairs.items())}
 
 
-def summarise(runs: list[dict]) -> dict:
-    """The table and the targets from every run: per (size, threads) the median of its idle runs;
-    growth by size over one thread; two threads against one at each size (``paired_speedup`` where
-    the runs carry their sweep, else the ratio of the two medians)."""
-    table = {}
+def median_rows(runs: list[dict]) -> list[dict]:
+    """Per (size, threads), in order, the run of median wall time among its idle runs (among all
+    where none is idle), with its repeat counts and every run's ms a step; the per-step PPE lists
+    dropped."""
+    table: dict = {}
     for r in runs:
         table.setdefault((r["solved_particles"], r["threads"]), []).append(r)
     rows = []
@@ -245,12 +245,18 @@ def summarise(runs: list[dict]) -> dict:
         idle = [r for r in rs if not r["busy"]]
         use = sorted(idle or rs, key=lambda r: r["wall_s"])
         med = dict(use[len(use) // 2])
-        med["repeats"] = len(rs)
-        med["idle_repeats"] = len(idle)
-        med["ms_per_step_runs"] = [r["ms_per_step"] for r in rs]
+        med.update(repeats=len(rs), idle_repeats=len(idle), ms_per_step_runs=[r["ms_per_step"] for r in rs])
         for k in ("ppe_iterations", "ppe_residuals"):
             med.pop(k)
         rows.append(med)
+    return rows
+
+
+def summarise(runs: list[dict]) -> dict:
+    """The table and the targets from every run: per (size, threads) the median of its idle runs;
+    growth by size over one thread; two threads against one at each size (``paired_speedup`` where
+    the runs carry their sweep, else the ratio of the two medians)."""
+    rows = median_rows(runs)
     one = [r for r in rows if r["threads"] == 1 and r["idle_repeats"]]
     two = {r["solved_particles"]: r for r in rows if r["threads"] == 2 and r["idle_repeats"]}
     growth = one[-1]["ns_per_particle_step"] / one[0]["ns_per_particle_step"] if len(one) > 1 else None

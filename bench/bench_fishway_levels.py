@@ -25,6 +25,7 @@ from pathlib import Path
 from bench.bench_dam_break import (
     busy_reason,
     busy_seconds,
+    median_rows,
     paired_speedup,
     stream_calibration_ms,
     window_figures,
@@ -93,18 +94,7 @@ def _child(d0: float, threads: int) -> dict:
 def summarise(runs: list[dict]) -> dict:
     """Per (spacing, threads) the median of its idle runs; cost growth by size over one thread;
     two threads against one per size, paired within each sweep."""
-    table: dict = {}
-    for r in runs:
-        table.setdefault((r["solved_particles"], r["threads"]), []).append(r)
-    rows = []
-    for _, rs in sorted(table.items()):
-        idle = [r for r in rs if not r["busy"]]
-        use = sorted(idle or rs, key=lambda r: r["wall_s"])
-        med = dict(use[len(use) // 2])
-        med.update(repeats=len(rs), idle_repeats=len(idle), ms_per_step_runs=[r["ms_per_step"] for r in rs])
-        for k in ("ppe_iterations", "ppe_residuals"):
-            med.pop(k)
-        rows.append(med)
+    rows = median_rows(runs)
     one = [r for r in rows if r["threads"] == 1 and r["idle_repeats"]]
     return {
         "levels": rows,
