@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: test openfoam plunging streaming plunging_references case-check vof_convergence vof_cascade dam_break accuracy accuracy-docs hard_cases hard_cases-docs bench status lint clean
+.PHONY: test openfoam plunging streaming plunging_references regime_map case-check vof_convergence vof_cascade dam_break accuracy accuracy-docs hard_cases hard_cases-docs bench status lint clean
 
 # interFoam reference: cell size (m) and MPI ranks of the VOF runs made by make plunging / streaming.
 VOF_DX ?= 0.01
@@ -71,6 +71,17 @@ plunging streaming: $(STAMP) openfoam
 REFERENCES_ARGS ?=
 plunging_references: $(STAMP) openfoam
 	$(PY) -m compare.reference_gaps --out results/plunging_references $(REFERENCES_ARGS)
+
+# The regime map: the periodic pool's water raised in 8 levels from plunging to streaming flow and
+# lowered back, each level from the developed state of the one before, at slopes 1/10, 1/15 and
+# 1/20, in MPS and interFoam, each branch twice (a perturbed start: the scatter) ->
+# results/regime_map/report.md, regime_map.json, regime_map.png (transition Qt per branch, the
+# transitional band, hysteresis).  One branch per core (or a Dask cluster); finished levels
+# reused, so running it again resumes.  About 2.5 hours on 2 cores.
+# REGIME_ARGS: e.g. --scheduler tcp://host:8786, --repeats 3, --slopes 0.1 0.05, --report-only.
+REGIME_ARGS ?=
+regime_map: $(STAMP) openfoam
+	$(PY) -m compare.regime_map --out results/regime_map $(REGIME_ARGS)
 
 case-check:
 	@[ -n "$(FISHWAY_CASE)" ] || { echo "CASE must be plunging or streaming" >&2; exit 2; }

@@ -336,44 +336,56 @@ def execute(cases: list[Case], root: str | Path, workers: int | None = None, sch
         bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case", desc=label)
     # The costliest cases first, so that the pool does not end waiting on one long case.
     todo.sort(key=_cost_guess, reverse=True)
-    if todo and scheduler:
-        from distributed import Client
-        from distributed import as_completed as dask_as_completed
 
-        with Client(scheduler) as client:
-            futures = {client.submit(run_case, c, str(root), pure=False, key=f"fishway-{c.id}"): c for c in todo}
-            for fut in dask_as_completed(futures):
-                _collect(results, futures[fut], fut, bar)
-    elif todo:
-        n = workers or os.cpu_count() or 1
-        if n == 1:
-            for c in todo:
-                results[c.id] = run_case(c, root)
-                if bar is not None:
-                    bar.update(1)
-        else:
-            import multiprocessing as mp
+    def done(case: Case, result: dict) -> None:
+        results[case.id] = result
+        if bar is not None:
+            bar.set_postfix_str(f"{case.id}: {result['status']}", refresh=False)
+            bar.update(1)
 
-            with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
-                futures = {pool.submit(run_case, c, str(root)): c for c in todo}
-                for fut in local_as_completed(futures):
-                    _collect(results, futures[fut], fut, bar)
+    dispatch(run_case, todo, str(root), workers, scheduler, done, key=lambda c: f"fishway-{c.id}")
     if bar is not None:
         bar.close()
     record(now_utc(), len(results))
     return [results[c.id] for c in cases]
 
 
-def _collect(results: dict, case: Case, fut, bar) -> None:
-    try:
-        results[case.id] = fut.result()
-    except Exception as e:  # noqa: BLE001 - a worker lost (killed, out of memory): still reported
-        results[case.id] = {"status": "failed", "error": f"worker: {type(e).__name__}: {e}"[:300],
-                            "case": case.to_json(), "id": case.id}
-    if bar is not None:
-        r = results[case.id]
-        bar.set_postfix_str(f"{case.id}: {r['status']}", refresh=False)
-        bar.update(1)
+def dispatch(fn, items: list, root: str, workers: int | None, scheduler: str | None, done, key) -> None:
+    """``fn(item, root)`` for every item, one process per core (``workers``: how many; 1 runs them
+    here in turn) or on the Dask cluster at ``scheduler``; ``done(item, result)`` as each ends, in
+    the order they end.  A worker lost (killed, out of memory) gives a failed result naming it."""
+    def lost(item, e: Exception) -> dict:
+        return {"status": "failed", "error": f"worker: {type(e).__name__}: {e}"[:300],
+                "id": getattr(item, "id", key(item)), "case": item.to_json()}
+
+    if not items:
+        return
+    if scheduler:
+        from distributed import Client
+        from distributed import as_completed as dask_as_completed
+
+        with Client(scheduler) as client:
+            futures = {client.submit(fn, it, root, pure=False, key=key(it)): it for it in items}
+            for fut in dask_as_completed(futures):
+                try:
+                    done(futures[fut], fut.result())
+                except Exception as e:  # noqa: BLE001 - still reported
+                    done(futures[fut], lost(futures[fut], e))
+        return
+    n = workers or os.cpu_count() or 1
+    if n == 1:
+        for it in items:
+            done(it, fn(it, root))
+        return
+    import multiprocessing as mp
+
+    with ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn")) as pool:
+        futures = {pool.submit(fn, it, root): it for it in items}
+        for fut in local_as_completed(futures):
+            try:
+                done(futures[fut], fut.result())
+            except Exception as e:  # noqa: BLE001 - still reported
+                done(futures[fut], lost(futures[fut], e))
 
 
 def _cost_guess(c: Case) -> float:

@@ -7,6 +7,7 @@ from ._cascade import CascadeMesh, build_cascade_case
 from ._case import CASE_FORMAT, read_case_info
 from ._fields import CaseFields
 from ._foam import FoamError, have_openfoam, openfoam_version
+from ._levels import build_level_case, step_alpha
 from ._mesh import CaseError, PoolMesh, split_gravity
 from ._results import water_snapshots
 from ._run import FoamInterrupted, measure_case, run_case
@@ -22,11 +23,13 @@ __all__ = [
     "PoolMesh",
     "build_cascade_case",
     "build_case",
+    "build_level_case",
     "have_openfoam",
     "load_fishway_scene",
     "read_case_info",
     "measure_case",
     "run_case",
     "split_gravity",
+    "step_alpha",
     "water_snapshots",
 ]

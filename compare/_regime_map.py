@@ -1,0 +1,274 @@
+"""The regime map from the level sweeps (issue 36): per branch the Qt at which the pool stops (or
+starts) plunging, the transitional band, hysteresis against the run-to-run scatter, and the map.
+
+The transition of a branch is where the plunging fraction (``fishway.RegimeWindows``: the share
+of a level's windows whose floor flow plunges) crosses 1/2 in the branch's direction of travel,
+linearly between the two levels that bracket it (the rising branch runs from the first level up,
+the falling one from the top level down).  The transitional band is the Qt span from the last level
+that plunges in every window to the first that streams in every window around that crossing; its
+width is bounded below by the levels' spacing in Qt (said beside it).  Hysteresis: the rising and
+falling transitions (means over repeats) apart by more than the largest spread of either over the
+repeats (the run-to-run scatter); with one repeat the scatter is unmeasured and no verdict is given.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fishway import QT_PLUNGING_LIMIT, pyplot, regime_references, save_png
+
+from ._text import value_text
+
+HALF = 0.5
+"""The plunging fraction at which a branch changes regime."""
+
+
+def level_fraction(level: dict) -> float | None:
+    """A level's plunging fraction; where it has no whole window, 1 or 0 from the run's regime."""
+    f = level.get("plunging_fraction")
+    if f is not None:
+        return float(f)
+    return {"plunging": 1.0, "streaming": 0.0}.get(level.get("regime"))
+
+
+def ordered(branch_levels: list[dict], side: str) -> list[dict]:
+    """The levels of one side in the order of travel; the falling side starts from the rising
+    side's top level (the state it steps down from)."""
+    rising = sorted((lv for lv in branch_levels if lv["branch"] == "rising" and lv["status"] == "completed"),
+                    key=lambda lv: lv["level"])
+    if side == "rising":
+        return rising
+    falling = sorted((lv for lv in branch_levels if lv["branch"] == "falling" and lv["status"] == "completed"),
+                     key=lambda lv: -lv["level"])
+    return ([rising[-1]] if rising and falling else []) + falling
+
+
+def transition(levels: list[dict]) -> dict:
+    """The crossing of the plunging fraction through 1/2 along ``levels`` (in travel order): its
+    Qt, the bracketing levels' Qt, the band and how many times the fraction crosses."""
+    pts = [(lv["Qt"], level_fraction(lv)) for lv in levels if lv.get("Qt") is not None]
+    pts = [(q, f) for q, f in pts if f is not None and math.isfinite(q)]
+    out = {"Qt": None, "bracket": None, "band": None, "band_width": None, "crossings": 0, "levels": len(pts)}
+    if len(pts) < 2:
+        out["why"] = "fewer than two measured levels"
+        return out
+    above = [f >= HALF for _, f in pts]
+    crossings = [i for i in range(len(pts) - 1) if above[i] != above[i + 1]]
+    out["crossings"] = len(crossings)
+    if not crossings:
+        out["why"] = "plunges at every level" if above[0] else "streams at every level"
+        return out
+    i = crossings[0]
+    (q1, f1), (q2, f2) = pts[i], pts[i + 1]
+    out["Qt"] = q1 + (HALF - f1) / (f2 - f1) * (q2 - q1) if f2 != f1 else 0.5 * (q1 + q2)
+    out["bracket"] = [q1, q2]
+    out["direction"] = "plunging to streaming" if above[i] else "streaming to plunging"
+    # The band: from the last whole regime before the crossing to the first whole other one after it.
+    first_kind = 1.0 if above[i] else 0.0
+    lo = max((k for k in range(i + 1) if pts[k][1] == first_kind), default=None)
+    hi = min((k for k in range(i + 1, len(pts)) if pts[k][1] == 1.0 - first_kind), default=None)
+    if lo is not None and hi is not None:
+        out["band"] = sorted([pts[lo][0], pts[hi][0]])
+        out["band_width"] = out["band"][1] - out["band"][0]
+        out["band_levels_between"] = hi - lo - 1
+    return out
+
+
+def hysteresis(rising: list[float | None], falling: list[float | None]) -> dict:
+    """The rising and falling transitions (one a repeat) against the scatter over repeats."""
+    r = [q for q in rising if q is not None]
+    f = [q for q in falling if q is not None]
+    out = {"rising_mean": float(np.mean(r)) if r else None, "falling_mean": float(np.mean(f)) if f else None,
+           "rising_spread": float(np.ptp(r)) if len(r) > 1 else None,
+           "falling_spread": float(np.ptp(f)) if len(f) > 1 else None, "gap": None, "scatter": None, "verdict": None}
+    if r and f:
+        out["gap"] = out["rising_mean"] - out["falling_mean"]
+    spreads = [s for s in (out["rising_spread"], out["falling_spread"]) if s is not None]
+    if spreads:
+        out["scatter"] = max(spreads)
+    if out["gap"] is None:
+        out["verdict"] = "no transition on one branch"
+    elif out["scatter"] is None:
+        out["verdict"] = "scatter not measured (one repeat)"
+    else:
+        out["verdict"] = "hysteresis" if abs(out["gap"]) > out["scatter"] else "none beyond the scatter"
+    return out
+
+
+def gather_map(branches: list[dict]) -> dict:
+    """Per solver and slope: each repeat's branches, transitions and the hysteresis verdict."""
+    groups: dict[tuple, list[dict]] = {}
+    for b in branches:
+        spec = b["branch"]
+        groups.setdefault((spec["solver"], spec["slope"]), []).append(b)
+    rows = []
+    for (solver, slope), bs in sorted(groups.items()):
+        repeats = []
+        for b in sorted(bs, key=lambda b: b["branch"]["repeat"]):
+            sides = {side: ordered(b["levels"], side) for side in ("rising", "falling")}
+            repeats.append({"repeat": b["branch"]["repeat"], "status": b["status"], "error": b.get("error"),
+                            **{side: {"transition": transition(lv), "levels": [_level_row(x) for x in lv]}
+                               for side, lv in sides.items()}})
+        h = hysteresis([rp["rising"]["transition"]["Qt"] for rp in repeats],
+                       [rp["falling"]["transition"]["Qt"] for rp in repeats])
+        rows.append({"solver": solver, "slope": slope, "repeats": repeats, "hysteresis": h,
+                     "disagreeing_windows": sum(len(lv.get("disagreeing_windows") or []) for b in bs
+                                                for lv in b["levels"]),
+                     "windows": sum(len(lv.get("windows") or []) for b in bs for lv in b["levels"])})
+    return {"groups": rows, "Qt_plunging_limit": QT_PLUNGING_LIMIT, "references": _references()}
+
+
+def _references() -> dict:
+    """validation/rajaratnam_1988_regime.csv: the bound and the seed's pools, by case."""
+    return regime_references()
+
+
+def _level_row(lv: dict) -> dict:
+    keys = ("branch", "level", "extension", "water_area", "q_crest", "Qt", "R", "regime", "plunging_fraction",
+            "regime_over_time", "nappe_fraction", "window_s", "steady_state", "disagreeing_windows", "wall_time_s",
+            "folder")
+    row = {k: lv.get(k) for k in keys}
+    row["windows"] = [{k: w.get(k) for k in ("start_s", "end_s", "R", "regime", "surface", "agree")}
+                      for w in lv.get("windows") or []]
+    row["surface"] = ("nappe" if (lv.get("nappe_fraction") or 0) >= HALF else "surface_jet") \
+        if lv.get("nappe_fraction") is not None else None
+    return row
+
+
+def _slope_text(s: float) -> str:
+    return f"1/{1 / s:.3g}" if s > 0 else "0"
+
+
+def map_picture(gathered: dict, path) -> None:
+    """Qt (log axis) against slope, one panel a solver: each level a marker coloured by its plunging
+    fraction (rising up, falling down), each branch's transition a bar, the 0.25 bound and the
+    seed's pools."""
+    plt = pyplot()
+    solvers = sorted({g["solver"] for g in gathered["groups"]})
+    fig, axes = plt.subplots(1, max(len(solvers), 1), figsize=(5.2 * max(len(solvers), 1), 3.8), sharey=True,
+                             squeeze=False)
+    slopes = sorted({g["slope"] for g in gathered["groups"]})
+    sc = None
+    for ax, solver in zip(axes[0], solvers, strict=False):
+        for g in (g for g in gathered["groups"] if g["solver"] == solver):
+            y0 = slopes.index(g["slope"])
+            for rp in g["repeats"]:
+                for side, dy, marker in (("rising", 0.12, "^"), ("falling", -0.12, "v")):
+                    lv = rp[side]["levels"]
+                    q = [x["Qt"] for x in lv if x["Qt"] is not None]
+                    f = [level_fraction(x) for x in lv if x["Qt"] is not None]
+                    f = [np.nan if v is None else v for v in f]
+                    yy = y0 + dy + 0.04 * rp["repeat"]
+                    sc = ax.scatter(q, [yy] * len(q), c=f, cmap="coolwarm_r", vmin=0, vmax=1, marker=marker,
+                                    s=28, edgecolors="k", linewidths=0.3)
+                    t = rp[side]["transition"]["Qt"]
+                    if t is not None:
+                        ax.plot([t, t], [yy - 0.08, yy + 0.08], color="k", lw=1.6)
+        ax.axvline(gathered["Qt_plunging_limit"], color="0.4", ls="--", lw=1)
+        for name, ref in gathered["references"].items():  # the seed's pools, where their slope is mapped
+            near = [k for k, s in enumerate(slopes) if ref["slope"] and abs(s - ref["slope"]) < 1e-6]
+            if near:
+                ax.scatter([ref["Qt"]], [near[0]], marker="*", s=90, facecolors="none",
+                           edgecolors="k" if ref["regime"] == "plunging" else "r", label=f"{name} (Qt {ref['Qt']:g})")
+        ax.text(gathered["Qt_plunging_limit"], len(slopes) - 0.45, " Qt = 0.25 (Rajaratnam et al. 1988)", fontsize=7,
+                color="0.3")
+        ax.set_xscale("log")
+        ax.set_xlabel("Qt = q / (S Lp^1.5 sqrt(g))")
+        ax.set_title(f"{solver}: rising (^) and falling (v) levels", fontsize=9)
+        ax.set_yticks(range(len(slopes)), [_slope_text(s) for s in slopes])
+        ax.set_ylim(-0.6, len(slopes) - 0.3)
+        ax.grid(alpha=0.3, which="both")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, loc="lower right")
+    axes[0][0].set_ylabel("slope S")
+    if sc is not None:
+        fig.colorbar(sc, ax=axes[0].tolist(), label="plunging fraction (bars: transition)")
+    save_png(fig, path)
+
+
+def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
+    """The regime map's report (``results/regime_map/report.md``)."""
+    lines = ["# Regime map: plunging, transitional and streaming pools across discharge and slope", "",
+             "Each branch raises the water held by the periodic pool level by level from a plunging state to a "
+             "streaming one and lowers it back; every level starts from the developed state of the one before, "
+             f"with {settings['area_step']:g} m^2 per unit width of water added or removed in the downstream half "
+             f"of the pool (L/2 < x < L - t_w). First level: {settings['base_fill']:g} m of still water, "
+             f"{settings['base_time']:g} s from rest; later levels {settings['level_time']:g} s each (a level whose "
+             "flow drifts over its window continued once at the same water). The regime of a level: the share of its "
+             "windows (two flow-through times each) whose floor flow plunges (R >= 0.05; streams at R <= 0.02); the "
+             "surface's shape (nappe or surface jet) is the independent second indicator. Method and bounds: "
+             "docs/regime_map.md.", "",
+             f"Pool: L = {settings['pool_length']:g} m, P = {settings['weir_height']:g} m, t_w = "
+             f"{settings['weir_thickness']:g} m; spacing {settings['resolution']:g} m in both solvers.", "",
+             "## Transition per solver, slope and branch", "",
+             "| solver | slope | repeat | rising: transition Qt | band | falling: transition Qt | band |",
+             "|---|---|---:|---:|---|---:|---|"]
+    for g in gathered["groups"]:
+        for rp in g["repeats"]:
+            cells = []
+            for side in ("rising", "falling"):
+                t = rp[side]["transition"]
+                cells.append(value_text(t["Qt"], t.get("why", "-")) +
+                             (f" (between {t['bracket'][0]:.3f} and {t['bracket'][1]:.3f})" if t["bracket"] else ""))
+                cells.append(f"{t['band'][0]:.3f}-{t['band'][1]:.3f} (width {t['band_width']:.3f})" if t["band"]
+                             else "-")
+            note = "" if rp["status"] == "completed" else f" ({rp['status']}: {rp['error']})"
+            lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {rp['repeat']}{note} | " + " | ".join(cells)
+                         + " |")
+    lines += ["", "## Hysteresis", "",
+              "| solver | slope | rising mean | falling mean | gap (rising - falling) | scatter over repeats "
+              "| verdict |",
+              "|---|---|---:|---:|---:|---:|---|"]
+    for g in gathered["groups"]:
+        h = g["hysteresis"]
+        lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {value_text(h['rising_mean'], '-')} | "
+                     f"{value_text(h['falling_mean'], '-')} | {value_text(h['gap'], '-')} | "
+                     f"{value_text(h['scatter'], '-')} | {h['verdict']} |")
+    lines += ["", "## Against the published bound and the seed", ""]
+    lines += comparison_lines(gathered)
+    lines += ["", "## Where the two indicators disagree", ""]
+    for g in gathered["groups"]:
+        lines.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: {g['disagreeing_windows']} of "
+                     f"{g['windows']} windows where the floor flow and the surface shape name different regimes.")
+    lines += ["", "![regime map](regime_map.png)", "", "## Levels", "",
+              "| solver | slope | repeat | branch | level | water (m^2) | q (m^2/s) | Qt | plunging fraction | regime "
+              "| surface | window (s) | settled |", "|---|---|---:|---|---:|---:|---:|---:|---:|---|---|---:|---|"]
+    for g in gathered["groups"]:
+        for rp in g["repeats"]:
+            for side in ("rising", "falling"):
+                for lv in rp[side]["levels"][(1 if side == "falling" else 0):]:
+                    st = lv["steady_state"] or {}
+                    lines.append(
+                        f"| {g['solver']} | {_slope_text(g['slope'])} | {rp['repeat']} | {side} | {lv['level']}"
+                        f"{'+' if lv.get('extension') else ''} | {value_text(lv['water_area'], '-')} | "
+                        f"{value_text(lv['q_crest'], '-')} | {value_text(lv['Qt'], '-')} | "
+                        f"{value_text(lv['plunging_fraction'], '-')} | {lv['regime_over_time'] or lv['regime']} | "
+                        f"{lv['surface'] or '-'} | {value_text(lv['window_s'], '-')} | {st.get('settled')} |")
+    if span:
+        lines += ["", f"Sweep: {span.get('sweep_span_s', 0) / 3600:.2f} h from the first level's start to the last's "
+                      f"end, {span.get('cases_elapsed_sum_s', 0) / 3600:.2f} core-hours in the levels."]
+    return "\n".join(lines) + "\n"
+
+
+def comparison_lines(gathered: dict) -> list[str]:
+    """Each solver's transitions beside the 0.25 bound and the seed's two pools."""
+    refs = gathered["references"]
+    seed_p, seed_s = refs["seed_plunging"]["Qt"], refs["seed_streaming"]["Qt"]
+    out = [f"Rajaratnam, Katopodis & Mainali (1988): plunging below Qt = {gathered['Qt_plunging_limit']:g}, one line "
+           f"for every slope. The seed: a plunging pool at Qt = {seed_p:g} (slope 1/10, this pool) and a streaming "
+           f"one at Qt = {seed_s:g} (slope 1/15, with a taller weir, P = 0.54 m: not this pool)."]
+    for g in gathered["groups"]:
+        h = g["hysteresis"]
+        means = [m for m in (h["rising_mean"], h["falling_mean"]) if m is not None]
+        if not means:
+            out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: no transition within the levels run.")
+            continue
+        lo, hi = min(means), max(means)
+        rel = "above" if lo > gathered["Qt_plunging_limit"] else "below" if hi < gathered["Qt_plunging_limit"] \
+            else "around"
+        out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: transition at Qt {lo:.3f}-{hi:.3f} (the "
+                   f"branches' means), {rel} the 0.25 bound"
+                   + (f" ({hi / gathered['Qt_plunging_limit']:.2f}x it)" if rel == "above" else "") + ".")
+    return out
