@@ -63,7 +63,7 @@ def transition(levels: list[dict]) -> dict:
     i = crossings[0]
     (q1, f1), (q2, f2) = pts[i], pts[i + 1]
     out["Qt"] = q1 + (HALF - f1) / (f2 - f1) * (q2 - q1) if f2 != f1 else 0.5 * (q1 + q2)
-    out["bracket"] = [q1, q2]
+    out["bracket"] = sorted([q1, q2])
     out["direction"] = "plunging to streaming" if above[i] else "streaming to plunging"
     # The band: from the last whole regime before the crossing to the first whole other one after it.
     first_kind = 1.0 if above[i] else 0.0
@@ -135,6 +135,11 @@ def _level_row(lv: dict) -> dict:
     row["surface"] = ("nappe" if (lv.get("nappe_fraction") or 0) >= HALF else "surface_jet") \
         if lv.get("nappe_fraction") is not None else None
     return row
+
+
+def _qt(v) -> str:
+    """A Qt (or a difference of two) to three decimals, '-' where there is none."""
+    return "-" if v is None else f"{v:.3f}"
 
 
 def _slope_text(s: float) -> str:
@@ -210,7 +215,7 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
             cells = []
             for side in ("rising", "falling"):
                 t = rp[side]["transition"]
-                cells.append(value_text(t["Qt"], t.get("why", "-")) +
+                cells.append((_qt(t["Qt"]) if t["Qt"] is not None else t.get("why", "-")) +
                              (f" (between {t['bracket'][0]:.3f} and {t['bracket'][1]:.3f})" if t["bracket"] else ""))
                 cells.append(f"{t['band'][0]:.3f}-{t['band'][1]:.3f} (width {t['band_width']:.3f})" if t["band"]
                              else "-")
@@ -223,9 +228,8 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
               "|---|---|---:|---:|---:|---:|---|"]
     for g in gathered["groups"]:
         h = g["hysteresis"]
-        lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {value_text(h['rising_mean'], '-')} | "
-                     f"{value_text(h['falling_mean'], '-')} | {value_text(h['gap'], '-')} | "
-                     f"{value_text(h['scatter'], '-')} | {h['verdict']} |")
+        lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_qt(h['rising_mean'])} | "
+                     f"{_qt(h['falling_mean'])} | {_qt(h['gap'])} | {_qt(h['scatter'])} | {h['verdict']} |")
     lines += ["", "## Against the published bound and the seed", ""]
     lines += comparison_lines(gathered)
     lines += ["", "## Where the two indicators disagree", ""]
@@ -243,8 +247,9 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
                     lines.append(
                         f"| {g['solver']} | {_slope_text(g['slope'])} | {rp['repeat']} | {side} | {lv['level']}"
                         f"{'+' if lv.get('extension') else ''} | {value_text(lv['water_area'], '-')} | "
-                        f"{value_text(lv['q_crest'], '-')} | {value_text(lv['Qt'], '-')} | "
-                        f"{value_text(lv['plunging_fraction'], '-')} | {lv['regime_over_time'] or lv['regime']} | "
+                        f"{value_text(lv['q_crest'], '-')} | {_qt(lv['Qt'])} | "
+                        f"{value_text(lv['plunging_fraction'], '-')} | "
+                        f"{lv['regime_over_time'] or lv['regime'] or '-'} | "
                         f"{lv['surface'] or '-'} | {value_text(lv['window_s'], '-')} | {st.get('settled')} |")
     if span:
         lines += ["", f"Sweep: {span.get('sweep_span_s', 0) / 3600:.2f} h from the first level's start to the last's "

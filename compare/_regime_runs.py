@@ -8,8 +8,8 @@ writing ``result.json`` as its last act; a level with one is finished and read b
 interrupted sweep resumes at the level it stopped in (whose own run resumes from its checkpoint or
 latest time folder).  A branch whose settings changed since its levels ran (``branch.json``) is
 moved to ``ROOT/stale/`` and run again.  A level whose flow has not settled over its window (the
-drift test of ``fishway.steady_window``) is continued at the same water, up to ``MAX_EXTENSIONS``
-times, and measured on its last continuation.  The branches are independent: one per core, or on
+drift test of ``fishway.steady_window``) is continued at the same water, up to the branch's
+``extensions`` times, and measured on its last continuation.  The branches are independent: one per core, or on
 a Dask cluster (``compare._sweep.dispatch``).
 
 Repeats: repeat r > 0 starts its first level with a random velocity of up to ``PERTURBATION`` m/s
@@ -24,18 +24,16 @@ import math
 import shutil
 import time
 import traceback
-from dataclasses import asdict, dataclass
+from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
-from fishway import RunDirectory, atomic_write, load_scene, read_csv_rows, read_json
+from fishway import RunDirectory, atomic_write, load_scene, read_csv_rows, read_json, surface_shape
 
 from ._sweep import ROOT, THREADS_PER_CASE, read_result
 
 RESULT = "result.json"
-MAX_EXTENSIONS = 1
-"""Continuations of a level that has not settled (each of the level's length)."""
 PERTURBATION = 1e-3
 """m/s: the largest random velocity of a repeat's start (a hundredth of the crest velocity's
 scale would do; this is well below any flow speed and above round-off)."""
@@ -52,10 +50,12 @@ class Branch:
     scene: str = "scenes/plunging.toml"
     resolution: float = 0.01
     """d0 (MPS) = dx (interFoam), m."""
-    base_fill: float = 0.15
-    """m: the still water of the first level, which starts from rest."""
-    area_step: float = 0.0075
-    """m^2 per unit width of water added (rising) or removed (falling) between levels."""
+    base_fill: float = 0.17
+    """m: the still water of the first level, which starts from rest (the seed's plunging pool
+    holds 0.18 m)."""
+    area_step: float = 0.006
+    """m^2 per unit width of water added (rising) or removed (falling) between levels (1 cm over
+    the 0.6 m pool)."""
     levels: int = 8
     """Steps of each branch: the rising branch has levels 0..levels, the falling levels-1..0."""
     base_time: float = 18.0
@@ -68,6 +68,8 @@ class Branch:
     """s: the earliest averaging start of a later level (about one flow-through after the step)."""
     sets: tuple[str, ...] = ()
     """Scene overrides besides slope, fill, times and resolution."""
+    extensions: int = 1
+    """Continuations (each of ``level_time``) of a level that has not settled."""
 
     @property
     def id(self) -> str:
@@ -87,6 +89,14 @@ class Branch:
                 f"run.end_time={end!r}", f"fishway.developed_from={dev!r}"]
 
 
+def same_settings(ran: dict, branch: Branch) -> bool:
+    """Whether a branch folder's ``branch.json`` is of ``branch``: a setting added since, absent
+    from it, counts at its default (the levels ran as the default says)."""
+    defaults = {f.name: f.default for f in fields(Branch) if f.default is not MISSING}
+    ran = {k: tuple(v) if isinstance(v, list) else v for k, v in ({**defaults, **ran}).items()}
+    return ran == {k: tuple(v) if isinstance(v, list) else v for k, v in asdict(branch).items()}
+
+
 def level_name(i: int, branch: str, k: int, extension: int = 0) -> str:
     return f"{i:02d}_{branch}_{k}" + (f"_more{extension}" if extension else "")
 
@@ -99,7 +109,7 @@ def run_branch(branch: Branch, root: str | Path) -> dict:
     numba.set_num_threads(THREADS_PER_CASE)
     folder = Path(root) / "branches" / branch.id
     spec = folder / "branch.json"
-    if spec.exists() and json.loads(spec.read_text()) != branch.to_json():
+    if spec.exists() and not same_settings(json.loads(spec.read_text()), branch):
         stale = Path(root) / "stale" / f"{branch.id}__{time.strftime('%Y%m%dT%H%M%S')}"
         stale.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(str(folder), str(stale))
@@ -108,7 +118,7 @@ def run_branch(branch: Branch, root: str | Path) -> dict:
     levels, previous, status, error = [], None, "completed", None
     for i, (side, k) in enumerate(branch.plan()):
         area = 0.0 if i == 0 else branch.area_step * (1 if side == "rising" else -1)
-        for ext in range(MAX_EXTENSIONS + 1):
+        for ext in range(branch.extensions + 1):
             lf = folder / level_name(i, side, k, ext)
             res = run_level(branch, lf, previous, area if ext == 0 else 0.0, first=(i == 0 and ext == 0),
                             tags={"branch": side, "level": k, "index": i, "extension": ext})
@@ -179,7 +189,8 @@ def _mps_level(branch: Branch, folder: Path, previous: str | None, area: float, 
     if summary["status"] != "completed":
         raise RuntimeError(f"MPS run ended {summary['status']}")
     fw = analyse_run(run, log=lambda m: None)
-    return {"run": str(run), "wall_time_s": summary["wall_time_s"], **measures(fw, run / "series.csv")}
+    return {"run": str(run), "wall_time_s": summary["wall_time_s"],
+            **measures(fw, run / "series.csv", scene.fishway, branch.resolution)}
 
 
 def _last_frame(run: Path):
@@ -203,24 +214,35 @@ def _vof_level(branch: Branch, folder: Path, previous: str | None, area: float, 
                          perturb=PERTURBATION if first and branch.repeat else 0.0, seed=branch.repeat)
     s = run_foam(case, np=1, progress=False, log=lambda m: None)
     read_case_info(case)
-    return {"run": str(case), "wall_time_s": s["wall_time_s"], **measures(s, case / "series.csv")}
+    return {"run": str(case), "wall_time_s": s["wall_time_s"],
+            **measures(s, case / "series.csv", load_scene(case / "scene.toml").fishway, branch.resolution)}
 
 
-def measures(fw: dict, series: Path) -> dict:
+def measures(fw: dict, series: Path, pool, spacing: float) -> dict:
     """What the map needs of a level's measures (the MPS run's fishway.json or the interFoam case's
-    summary.json, the same keys) and of its series: the water it held over the averaging window."""
+    summary.json, the same keys) and of its series: the water it held over the averaging window;
+    and the shape of the surface averaged over the whole window (``fishway.surface_shape``), for a
+    level too short for one regime window (a slow pool's flow-through time is long)."""
     steady = fw.get("steady_state") or {}
     t0 = steady.get("start_s", -math.inf)
     rows = read_csv_rows(series, "a run's series")
-    area = [float(r["water_area"]) for r in rows
-            if float(r["t"]) >= t0 - 1e-9 and r.get("water_area") not in (None, "")]
+    area = [float(r["water_area"]) if r.get("water_area") not in (None, "") else float(r["in_span"]) * spacing**2
+            for r in rows if float(r["t"]) >= t0 - 1e-9 and (r.get("water_area") or r.get("in_span")) not in (None, "")]
     windows = fw.get("regime_windows") or {}
     return {"water_area": float(np.mean(area)) if area else None, "q_crest": fw.get("q_crest"), "Qt": fw.get("Qt"),
             "R": fw.get("R"), "regime": fw.get("regime"),
             "steady_state": {k: steady.get(k) for k in ("start_s", "settled")},
             "plunging_fraction": windows.get("plunging_fraction"), "regime_over_time": windows.get("regime_over_time"),
             "nappe_fraction": windows.get("nappe_fraction"), "window_s": windows.get("window_s"),
-            "windows": windows.get("windows", []), "disagreeing_windows": windows.get("disagreeing_windows", [])}
+            "windows": windows.get("windows", []), "disagreeing_windows": windows.get("disagreeing_windows", []),
+            "surface_over_window": _surface_over_window(fw, pool, spacing)}
+
+
+def _surface_over_window(fw: dict, pool, spacing: float) -> str | None:
+    if not fw.get("surface_x"):
+        return None
+    eta = np.array([np.nan if v is None else v for v in fw["surface_mean"]], float)
+    return surface_shape(np.asarray(fw["surface_x"], float), eta, pool, spacing)["shape"]
 
 
 def read_branch(root: Path, branch: Branch) -> dict | None:
