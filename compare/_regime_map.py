@@ -33,6 +33,15 @@ def level_fraction(level: dict) -> float | None:
     return {"plunging": 1.0, "streaming": 0.0}.get(level.get("regime"))
 
 
+def surface_fraction(level: dict) -> float | None:
+    """A level's nappe fraction (the surface indicator); where it has no whole window, 1 or 0 from
+    the shape of its surface averaged over its whole averaging window."""
+    f = level.get("nappe_fraction")
+    if f is not None:
+        return float(f)
+    return {"nappe": 1.0, "surface_jet": 0.0}.get(level.get("surface_over_window"))
+
+
 def ordered(branch_levels: list[dict], side: str) -> list[dict]:
     """The levels of one side in the order of travel; the falling side starts from the rising
     side's top level (the state it steps down from)."""
@@ -45,10 +54,11 @@ def ordered(branch_levels: list[dict], side: str) -> list[dict]:
     return ([rising[-1]] if rising and falling else []) + falling
 
 
-def transition(levels: list[dict]) -> dict:
-    """The crossing of the plunging fraction through 1/2 along ``levels`` (in travel order): its
-    Qt, the bracketing levels' Qt, the band and how many times the fraction crosses."""
-    pts = [(lv["Qt"], level_fraction(lv)) for lv in levels if lv.get("Qt") is not None]
+def transition(levels: list[dict], fraction=level_fraction) -> dict:
+    """The crossing of the plunging fraction (or another ``fraction`` of a level: the surface's
+    ``surface_fraction``) through 1/2 along ``levels`` (in travel order): its Qt, the bracketing
+    levels' Qt, the band and how many times the fraction crosses."""
+    pts = [(lv["Qt"], fraction(lv)) for lv in levels if lv.get("Qt") is not None]
     pts = [(q, f) for q, f in pts if f is not None and math.isfinite(q)]
     out = {"Qt": None, "bracket": None, "band": None, "band_width": None, "crossings": 0, "levels": len(pts)}
     if len(pts) < 2:
@@ -109,11 +119,19 @@ def gather_map(branches: list[dict]) -> dict:
         for b in sorted(bs, key=lambda b: b["branch"]["repeat"]):
             sides = {side: ordered(b["levels"], side) for side in ("rising", "falling")}
             repeats.append({"repeat": b["branch"]["repeat"], "status": b["status"], "error": b.get("error"),
-                            **{side: {"transition": transition(lv), "levels": [_level_row(x) for x in lv]}
+                            **{side: {"transition": transition(lv),
+                                      "surface_transition": transition(lv, surface_fraction),
+                                      "levels": [_level_row(x) for x in lv]}
                                for side, lv in sides.items()}})
         h = hysteresis([rp["rising"]["transition"]["Qt"] for rp in repeats],
                        [rp["falling"]["transition"]["Qt"] for rp in repeats])
-        rows.append({"solver": solver, "slope": slope, "repeats": repeats, "hysteresis": h,
+        hs = hysteresis([rp["rising"]["surface_transition"]["Qt"] for rp in repeats],
+                        [rp["falling"]["surface_transition"]["Qt"] for rp in repeats])
+        disagree = [(rp["repeat"], side, x["level"]) for rp in repeats for side in ("rising", "falling")
+                    for x in rp[side]["levels"] if x["floor_says"] and x["surface"]
+                    and x["floor_says"] != "between" and (x["floor_says"] == "plunging") != (x["surface"] == "nappe")]
+        rows.append({"solver": solver, "slope": slope, "repeats": repeats, "hysteresis": h, "surface_hysteresis": hs,
+                     "disagreeing_levels": disagree,
                      "disagreeing_windows": sum(len(lv.get("disagreeing_windows") or []) for b in bs
                                                 for lv in b["levels"]),
                      "windows": sum(len(lv.get("windows") or []) for b in bs for lv in b["levels"])})
@@ -132,9 +150,18 @@ def _level_row(lv: dict) -> dict:
     row = {k: lv.get(k) for k in keys}
     row["windows"] = [{k: w.get(k) for k in ("start_s", "end_s", "R", "regime", "surface", "agree")}
                       for w in lv.get("windows") or []]
-    row["surface"] = ("nappe" if (lv.get("nappe_fraction") or 0) >= HALF else "surface_jet") \
-        if lv.get("nappe_fraction") is not None else None
+    f, s = level_fraction(lv), surface_fraction(lv)
+    row["floor_says"] = None if f is None else "plunging" if f > HALF else "streaming" if f < HALF else "between"
+    row["surface"] = None if s is None else "nappe" if s >= HALF else "surface_jet"
+    row["surface_over_window"] = lv.get("surface_over_window")
     return row
+
+
+def _transition_cell(t: dict) -> str:
+    if t["Qt"] is None:
+        return t.get("why", "-")
+    extra = f", {t['crossings']} crossings" if t["crossings"] > 1 else ""
+    return f"{t['Qt']:.3f} (between {t['bracket'][0]:.3f} and {t['bracket'][1]:.3f}{extra})"
 
 
 def _qt(v) -> str:
@@ -208,34 +235,41 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
              f"Pool: L = {settings['pool_length']:g} m, P = {settings['weir_height']:g} m, t_w = "
              f"{settings['weir_thickness']:g} m; spacing {settings['resolution']:g} m in both solvers.", "",
              "## Transition per solver, slope and branch", "",
-             "| solver | slope | repeat | rising: transition Qt | band | falling: transition Qt | band |",
-             "|---|---|---:|---:|---|---:|---|"]
+             "By the floor flow (the plunging fraction crossing 1/2; the band from the last level that plunges in "
+             "every window to the first that streams in every window) and, independently, by the surface (the "
+             "nappe fraction crossing 1/2).", "",
+             "| solver | slope | repeat | rising: floor flow | band | surface | falling: floor flow | band | surface |",
+             "|---|---|---:|---|---|---|---|---|---|"]
     for g in gathered["groups"]:
         for rp in g["repeats"]:
             cells = []
             for side in ("rising", "falling"):
-                t = rp[side]["transition"]
-                cells.append((_qt(t["Qt"]) if t["Qt"] is not None else t.get("why", "-")) +
-                             (f" (between {t['bracket'][0]:.3f} and {t['bracket'][1]:.3f})" if t["bracket"] else ""))
-                cells.append(f"{t['band'][0]:.3f}-{t['band'][1]:.3f} (width {t['band_width']:.3f})" if t["band"]
-                             else "-")
-            note = "" if rp["status"] == "completed" else f" ({rp['status']}: {rp['error']})"
+                t, ts = rp[side]["transition"], rp[side]["surface_transition"]
+                band = f"{t['band'][0]:.3f}-{t['band'][1]:.3f} (width {t['band_width']:.3f})" if t["band"] \
+                    else "-"
+                cells += [_transition_cell(t), band, _transition_cell(ts)]
+            note = "" if rp["status"] == "completed" else \
+                f" ({rp['status']}{': ' + rp['error'] if rp['error'] else ''})"
             lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {rp['repeat']}{note} | " + " | ".join(cells)
                          + " |")
     lines += ["", "## Hysteresis", "",
-              "| solver | slope | rising mean | falling mean | gap (rising - falling) | scatter over repeats "
-              "| verdict |",
-              "|---|---|---:|---:|---:|---:|---|"]
+              "The rising and the falling transitions (means over the repeats) against the scatter: the "
+              "largest spread of either over the repeats.", "",
+              "| solver | slope | indicator | rising mean | falling mean | gap (rising - falling) "
+              "| scatter over repeats | verdict |",
+              "|---|---|---|---:|---:|---:|---:|---|"]
     for g in gathered["groups"]:
-        h = g["hysteresis"]
-        lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_qt(h['rising_mean'])} | "
-                     f"{_qt(h['falling_mean'])} | {_qt(h['gap'])} | {_qt(h['scatter'])} | {h['verdict']} |")
+        for name, h in (("floor flow", g["hysteresis"]), ("surface", g["surface_hysteresis"])):
+            lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {name} | {_qt(h['rising_mean'])} | "
+                         f"{_qt(h['falling_mean'])} | {_qt(h['gap'])} | {_qt(h['scatter'])} | {h['verdict']} |")
     lines += ["", "## Against the published bound and the seed", ""]
     lines += comparison_lines(gathered)
     lines += ["", "## Where the two indicators disagree", ""]
     for g in gathered["groups"]:
+        levels = ", ".join(f"repeat {r} {side} {k}" for r, side, k in g["disagreeing_levels"]) or "none"
         lines.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: {g['disagreeing_windows']} of "
-                     f"{g['windows']} windows where the floor flow and the surface shape name different regimes.")
+                     f"{g['windows']} windows where the floor flow and the surface shape name different regimes; "
+                     f"levels whose floor flow and surface disagree: {levels}.")
     lines += ["", "![regime map](regime_map.png)", "", "## Levels", "",
               "| solver | slope | repeat | branch | level | water (m^2) | q (m^2/s) | Qt | plunging fraction | regime "
               "| surface | window (s) | settled |", "|---|---|---:|---|---:|---:|---:|---:|---:|---|---|---:|---|"]

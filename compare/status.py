@@ -74,6 +74,41 @@ def _fishway_figures(case: Path) -> dict:
     return out
 
 
+def _regime_map_figures(path: Path) -> dict:
+    """Per solver and slope: the mean transition Qt of each branch by each indicator, the
+    hysteresis verdict and the repeats it rests on (make regime_map's regime_map.json)."""
+    g = read_json(path, "the regime map", keys=("groups",))
+    out = []
+    for grp in g["groups"]:
+        h, hs = grp["hysteresis"], grp["surface_hysteresis"]
+        out.append({"solver": grp["solver"], "slope": grp["slope"], "repeats": len(grp["repeats"]),
+                    "floor_rising": h["rising_mean"], "floor_falling": h["falling_mean"], "floor_verdict": h["verdict"],
+                    "floor_scatter": h["scatter"], "surface_rising": hs["rising_mean"],
+                    "surface_falling": hs["falling_mean"], "surface_verdict": hs["verdict"]})
+    return {"groups": out}
+
+
+def regime_map_rows(m: dict) -> list[tuple[str, str, str, str]]:
+    """One row a slope: both solvers' transition Qt (floor flow; surface) rising / falling."""
+    by_slope: dict[float, dict] = {}
+    for grp in m.get("groups", []):
+        by_slope.setdefault(grp["slope"], {})[grp["solver"]] = grp
+    out = []
+    for slope, solvers in sorted(by_slope.items(), reverse=True):
+        measured, verdicts = [], []
+        for name in ("mps", "interFoam"):
+            grp = solvers.get(name)
+            if grp is None:
+                continue
+            measured.append(f"{'MPS' if name == 'mps' else name} floor {_f(grp['floor_rising'], '.2f')} / "
+                            f"{_f(grp['floor_falling'], '.2f')}, surface {_f(grp['surface_rising'], '.2f')} / "
+                            f"{_f(grp['surface_falling'], '.2f')}")
+            verdicts.append(f"{'MPS' if name == 'mps' else name}: {grp['floor_verdict']}")
+        out.append((f"regime map, slope 1/{1 / slope:.3g}: transition Qt rising / falling (`make regime_map`)",
+                    "; ".join(measured), "0.25 (Rajaratnam et al. 1988, one line)", "; ".join(verdicts)))
+    return out
+
+
 def _dam_break_figures(run: Path) -> dict:
     rows = read_csv_rows(run / "series.csv", "the dam break's series")
     t = np.array([r["t"] for r in rows])
@@ -96,8 +131,12 @@ def record(results: Path, status: Path = STATUS) -> dict:
     if (results / "dam_break" / "series.csv").exists():
         data["dam_break"] = stamp | _dam_break_figures(results / "dam_break")
         found.append("dam_break")
+    if (results / "regime_map" / "regime_map.json").exists():
+        data["regime_map"] = stamp | _regime_map_figures(results / "regime_map" / "regime_map.json")
+        found.append("regime_map")
     if not found:
-        raise RunFileError(f"{results}: no finished make plunging, make streaming or make dam_break results")
+        raise RunFileError(f"{results}: no finished make plunging, make streaming, make dam_break or make regime_map "
+                           "results")
     write_json(status, data)
     return data
 
@@ -212,6 +251,7 @@ def rows(status: dict, bench: dict, bench_fishway: dict, hard: dict | None = Non
                     verdict("cost_growth_1e3_to_1e6")))
         out.append(("two threads against one, from 16k particles up", f"{_f(m['two_thread_speedup_from_16k'], '.2f')}x",
                     f">= {t['two_thread_speedup_from_16k_at_least']}x", verdict("two_thread_speedup_from_16k")))
+    out += regime_map_rows(status.get("regime_map") or {})
     out += hard_case_rows(hard or {})
     return out
 

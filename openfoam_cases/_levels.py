@@ -60,6 +60,10 @@ def step_alpha(alpha: np.ndarray, velocity: np.ndarray, centres: np.ndarray, fw,
         raise CaseError(f"no cell column fits in {0.5 * fw.pool_length:g}-{fw.pool_length - fw.weir_thickness:g} m")
     left = abs(area) / dx**2  # in cells
     sign = 1.0 if area > 0 else -1.0
+    held = sum(float(alpha[c].sum()) for c in cols)
+    if sign < 0 and left > held * (1 - 1e-12):
+        raise CaseError(f"area = {area:g} m^2: more water than the stretch {0.5 * fw.pool_length:g}-"
+                        f"{fw.pool_length - fw.weir_thickness:g} m holds ({held * dx * dx:.4g} m^2)")
     while left > 1e-9:
         tops = np.array([_surface(alpha, c) for c in cols])
         heights = np.array([centres[c[t], 1] if t >= 0 else -np.inf for c, t in zip(cols, tops, strict=True)])
@@ -87,8 +91,8 @@ def step_alpha(alpha: np.ndarray, velocity: np.ndarray, centres: np.ndarray, fw,
             k = int(np.argmax(heights))
             col = cols[k]
             wet = np.flatnonzero(alpha[col] > 1e-12)
-            if not len(wet):
-                raise CaseError(f"area = {area:g} m^2: more water than the stretch holds")
+            if not len(wet):  # round-off: what was left is less than a cell's 1e-12
+                break
             j = int(wet[-1])
             take = min(alpha[col[j]], left, 1.0)
             alpha[col[j]] -= take

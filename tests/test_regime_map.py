@@ -3,14 +3,22 @@ hysteresis arithmetic, and the map's report from synthetic branches."""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from compare._regime_map import gather_map, hysteresis, level_fraction, map_picture, report_markdown, transition
-from compare._regime_runs import Branch, level_name, same_settings
+from compare._regime_runs import Branch, level_name, run_branch, same_settings
 from compare.regime_map import branches
-from fishway import load_scene
-from openfoam_cases import CaseError, step_alpha
+from compare.status import _regime_map_figures, regime_map_rows
+from fishway import REGIME_THRESHOLD, load_scene, read_csv_rows, read_json, write_json
+from openfoam_cases import CaseError, have_openfoam, step_alpha
+
+# make test sets FISHWAY_REQUIRE_OPENFOAM=1: there a missing interFoam fails instead of skipping.
+needs_foam = pytest.mark.skipif(not have_openfoam() and os.environ.get("FISHWAY_REQUIRE_OPENFOAM") != "1",
+                                reason="interFoam not installed (make test installs it)")
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +65,7 @@ def test_an_interfoam_level_step_removes_from_the_highest_columns(pool):
     changed = np.flatnonzero(np.abs(new - alpha) > 1e-12)
     assert (alpha.sum() - new.sum()) * dx * dx == pytest.approx(0.0001, rel=1e-9)
     assert np.allclose(c[changed, 0], 0.455)  # the high column, from its top
-    with pytest.raises(CaseError, match="more water than the stretch holds"):
+    with pytest.raises(CaseError, match=r"area = -1 m\^2: more water than the stretch 0.3-0.57 m holds \(0.0"):
         step_alpha(alpha, vel, c, pool, dx, -1.0)
 
 
@@ -76,9 +84,12 @@ def test_a_branch_rises_then_falls_from_its_top():
     assert [g.repeat for g in got[:6]] == [0] * 6  # every slope once before any repeat
 
 
-def _level(side, k, qt, f, regime=None):
+def _level(side, k, qt, f, regime=None, nappe=None):
+    """A measured level: plunging fraction ``f``; its nappe fraction ``nappe`` (default: ``f``, the
+    surface agreeing with the floor flow)."""
     return {"branch": side, "level": k, "status": "completed", "Qt": qt, "plunging_fraction": f, "regime": regime,
-            "extension": 0, "windows": [], "disagreeing_windows": [], "steady_state": {"settled": True}}
+            "nappe_fraction": f if nappe is None else nappe, "extension": 0, "windows": [], "disagreeing_windows": [],
+            "steady_state": {"settled": True}}
 
 
 def test_the_transition_is_where_the_plunging_fraction_crosses_a_half():
@@ -105,13 +116,14 @@ def test_hysteresis_needs_a_gap_beyond_the_scatter():
 
 def test_the_map_report_from_synthetic_branches(tmp_path):
     """Two repeats of one branch that plunges up to Qt 0.3 and streams from 0.4 on the way up,
-    back to plunging only at 0.2 on the way down: the report names the transitions and the
-    hysteresis, and the map is drawn."""
+    back to plunging only at 0.2 on the way down, while its surface is a nappe again at 0.3: the
+    report names the transitions of both indicators, the hysteresis of the floor flow, the levels
+    where the indicators disagree, and the map is drawn."""
     def branch(repeat, shift):
         up = [_level("rising", k, q + shift, f) for k, (q, f) in enumerate([(0.2, 1.0), (0.3, 1.0), (0.4, 0.0),
                                                                             (0.5, 0.0)])]
-        down = [_level("falling", k, q + shift, f) for k, (q, f) in zip((2, 1, 0), [(0.4, 0.0), (0.3, 0.0),
-                                                                                      (0.2, 1.0)], strict=True)]
+        down = [_level("falling", 2, 0.4 + shift, 0.0), _level("falling", 1, 0.3 + shift, 0.0, nappe=1.0),
+                _level("falling", 0, 0.2 + shift, 1.0)]
         return {"status": "completed", "error": None, "id": f"mps_{repeat}",
                 "branch": Branch("mps", 0.1, repeat=repeat).to_json(), "levels": up + down}
 
@@ -120,11 +132,68 @@ def test_the_map_report_from_synthetic_branches(tmp_path):
     assert grp["repeats"][0]["rising"]["transition"]["Qt"] == pytest.approx(0.35)
     assert grp["repeats"][0]["falling"]["transition"]["Qt"] == pytest.approx(0.25)
     assert grp["hysteresis"]["verdict"] == "hysteresis" and grp["hysteresis"]["gap"] == pytest.approx(0.1)
+    assert grp["repeats"][0]["falling"]["surface_transition"]["Qt"] == pytest.approx(0.35)
+    assert grp["surface_hysteresis"]["verdict"] == "none beyond the scatter"  # 0.355 both ways
+    assert grp["disagreeing_levels"] == [(0, "falling", 1), (1, "falling", 1)]
     settings = {"area_step": 0.0075, "base_fill": 0.15, "base_time": 18.0, "level_time": 12.0, "resolution": 0.01,
                 "pool_length": 0.6, "weir_height": 0.12, "weir_thickness": 0.03}
     md = report_markdown(g, {}, settings)
-    assert "| mps | 1/10 | 0.355 | 0.255 | 0.100 | 0.010 | hysteresis |" in md  # the repeats' means 0.01 apart
-    assert ("| mps | 1/10 | 0 | 0.350 (between 0.300 and 0.400) | 0.300-0.400 (width 0.100) | 0.250 (between 0.200 "
-            "and 0.300) |") in md
+    assert "| mps | 1/10 | floor flow | 0.355 | 0.255 | 0.100 | 0.010 | hysteresis |" in md  # means 0.01 apart
+    assert "| mps | 1/10 | 0 | 0.350 (between 0.300 and 0.400) | 0.300-0.400 (width 0.100) | " in md
+    assert "| 0.250 (between 0.200 and 0.300) | 0.200-0.300 (width 0.100) | 0.350 (between 0.300 and 0.400) |" in md
+    assert "levels whose floor flow and surface disagree: repeat 0 falling 1, repeat 1 falling 1." in md
     map_picture(g, tmp_path / "map.png")
     assert (tmp_path / "map.png").stat().st_size > 5000
+    write_json(tmp_path / "regime_map.json", g)  # README's status row, from the recorded figures
+    (row,) = regime_map_rows(_regime_map_figures(tmp_path / "regime_map.json"))
+    assert row[0].startswith("regime map, slope 1/10")
+    assert "MPS floor 0.35 / 0.26, surface 0.35 / 0.35" in row[1]  # 0.355 is 0.35499... in binary
+    assert row[3] == "MPS: hysteresis"
+
+
+def _area_at(level: dict, end: bool) -> float:
+    """The water an MPS level's run held at its start (or ``end``), m^2: its series' first (last) row."""
+    folder = Path(level["run"])
+    rows = read_csv_rows(folder / "series.csv", "a level's series")
+    return float(rows[-1 if end else 0]["water_area"])
+
+
+@pytest.mark.parametrize("solver", ["mps", pytest.param("interFoam", marks=needs_foam)])
+def test_a_coarse_pool_plunges_below_the_transition_and_streams_above_it(solver, tmp_path):
+    """The fast regime map (issue 36): the plunging pool at 15 mm from 0.16 m of still water (12 s
+    from rest), two rising steps of 0.0325 m^2 (to 0.27 m of still water's worth: past the
+    transition, which the 10 mm pool crosses between 0.18 and 0.22 m) and two falling steps back
+    (5 s each; one step of 0.065 m^2 would ask more water than the downstream half may hold).
+
+    The steps run and move exactly the water asked at the level's start (MPS: whole particles,
+    so to half a particle's area; interFoam: alpha, to 1e-6 of the area, MULES's bound on alpha).
+    The two sides are classified differently by the floor flow: R above the regime threshold (0.02)
+    below the transition, below it above (measured: R = 0.15 to 0.16 and -0.17 to -0.30 in MPS over
+    1 and 2 threads and a perturbed start; 0.050 and -0.13 in interFoam, a perturbed start 0.05x);
+    the surface above is a surface jet in both (trough 0.02-0.04 m above the crest's third against
+    the 7.5 mm the shape needs).  The falling level's regime is not asserted: the pool may keep
+    streaming for its 5 s (it did in one MPS run, R = -0.10), which is the hysteresis the map
+    measures."""
+    b = Branch(solver, 0.1, resolution=0.015, base_fill=0.16, area_step=0.0325, levels=2, base_time=12.0,
+               base_developed=6.0, level_time=5.0, level_developed=2.0, extensions=0)
+    r = run_branch(b, tmp_path)
+    assert r["status"] == "completed", r["error"]
+    low, middle, high, back, bottom = r["levels"]
+    assert [(lv["branch"], lv["level"]) for lv in r["levels"]] == [("rising", 0), ("rising", 1), ("rising", 2),
+                                                                   ("falling", 1), ("falling", 0)]
+    cell = b.resolution**2
+    for before, after, step in ((low, middle, b.area_step), (middle, high, b.area_step), (high, back, -b.area_step),
+                                (back, bottom, -b.area_step)):
+        if solver == "mps":
+            moved = _area_at(after, end=False) - _area_at(before, end=True)
+            assert abs(moved - step) <= 0.5 * cell + 1e-12  # whole particles of d0^2
+        else:
+            info = read_json(Path(after["run"]) / "case.json", "the level's case")
+            moved = info["water_area_initial"] - info["started_from"]["water_area"]
+            assert moved == pytest.approx(step, abs=1e-6 * info["water_area_initial"])
+    assert low["R"] > REGIME_THRESHOLD and low["regime"] == "plunging"
+    assert high["R"] < REGIME_THRESHOLD and high["regime"] == "streaming"
+    assert high["surface_over_window"] == "surface_jet"
+    # Back where it began: no water leaves the pool (measured: MPS none, interFoam 1e-6 of it); 1e-3 of
+    # the water is 0.3 % of a step.
+    assert bottom["water_area"] == pytest.approx(low["water_area"], rel=1e-3)
