@@ -168,12 +168,12 @@ def test_a_coarse_pool_plunges_below_the_transition_and_streams_above_it(solver,
     The steps run and move exactly the water asked at the level's start (MPS: whole particles,
     so to half a particle's area; interFoam: alpha, to 1e-6 of the area, MULES's bound on alpha).
     The two sides are classified differently by the floor flow: R above the regime threshold (0.02)
-    below the transition, below it above (measured: R = 0.15 to 0.16 and -0.17 to -0.30 in MPS over
-    1 and 2 threads and a perturbed start; 0.050 and -0.13 in interFoam, a perturbed start 0.05x);
-    the surface above is a surface jet in both (trough 0.02-0.04 m above the crest's third against
-    the 7.5 mm the shape needs).  The falling level's regime is not asserted: the pool may keep
-    streaming for its 5 s (it did in one MPS run, R = -0.10), which is the hysteresis the map
-    measures."""
+    below the transition, below it above.  Measured over three starts (repeats 0-2: perturbed by up
+    to 1 mm/s): MPS R = 0.126 to 0.163 below, -0.230 to -0.242 above; interFoam 0.046 to 0.056 and
+    -0.015 to -0.016, so its nearest bound is 0.026 off, 2.6 times its spread.  The surface above
+    is a surface jet in both (trough 0.010-0.048 m deep, away from the upstream third).  The
+    falling levels' regime is not asserted: back at the first level's water MPS streamed in one
+    start of three (R = -0.057), which is what the map's hysteresis measures."""
     b = Branch(solver, 0.1, resolution=0.015, base_fill=0.16, area_step=0.0325, levels=2, base_time=12.0,
                base_developed=6.0, level_time=5.0, level_developed=2.0, extensions=0)
     r = run_branch(b, tmp_path)
