@@ -55,9 +55,13 @@ def ordered(branch_levels: list[dict], side: str) -> list[dict]:
 
 
 def transition(levels: list[dict], fraction=level_fraction) -> dict:
-    """The crossing of the plunging fraction (or another ``fraction`` of a level: the surface's
-    ``surface_fraction``) through 1/2 along ``levels`` (in travel order): its Qt, the bracketing
-    levels' Qt, the band and how many times the fraction crosses."""
+    """Where the plunging fraction (or another ``fraction`` of a level: the surface's
+    ``surface_fraction``) crosses 1/2 for the last time along ``levels`` (in travel order), so that
+    the branch keeps the regime it ends in: its Qt, the bracketing levels' Qt, the direction, how
+    many times the fraction crosses (more than once: the pool switches back and forth), and the
+    band: from the last level whole in the branch's first regime before the first crossing to the
+    first level whole in its last regime after the last crossing.  A branch that ends in the regime
+    it began in has no transition (``why`` says which)."""
     pts = [(lv["Qt"], fraction(lv)) for lv in levels if lv.get("Qt") is not None]
     pts = [(q, f) for q, f in pts if f is not None and math.isfinite(q)]
     out = {"Qt": None, "bracket": None, "band": None, "band_width": None, "crossings": 0, "levels": len(pts)}
@@ -67,20 +71,22 @@ def transition(levels: list[dict], fraction=level_fraction) -> dict:
     above = [f >= HALF for _, f in pts]
     crossings = [i for i in range(len(pts) - 1) if above[i] != above[i + 1]]
     out["crossings"] = len(crossings)
-    if not crossings:
-        out["why"] = "plunges at every level" if above[0] else "streams at every level"
+    if above[0] == above[-1]:
+        kind = "plunges" if above[0] else "streams"
+        out["why"] = f"{kind} at every level" if not crossings else \
+            f"{kind} at its first and last levels ({len(crossings)} crossings between)"
         return out
-    i = crossings[0]
+    i = crossings[-1]
     (q1, f1), (q2, f2) = pts[i], pts[i + 1]
     out["Qt"] = q1 + (HALF - f1) / (f2 - f1) * (q2 - q1) if f2 != f1 else 0.5 * (q1 + q2)
     out["bracket"] = sorted([q1, q2])
-    out["direction"] = "plunging to streaming" if above[i] else "streaming to plunging"
-    # The band: from the last whole regime before the crossing to the first whole other one after it.
-    first_kind = 1.0 if above[i] else 0.0
-    lo = max((k for k in range(i + 1) if pts[k][1] == first_kind), default=None)
-    hi = min((k for k in range(i + 1, len(pts)) if pts[k][1] == 1.0 - first_kind), default=None)
+    out["direction"] = "plunging to streaming" if above[0] else "streaming to plunging"
+    start, end = (1.0, 0.0) if above[0] else (0.0, 1.0)
+    lo = max((k for k in range(crossings[0] + 1) if pts[k][1] == start), default=None)
+    hi = min((k for k in range(i + 1, len(pts)) if pts[k][1] == end), default=None)
     if lo is not None and hi is not None:
-        out["band"] = sorted([pts[lo][0], pts[hi][0]])
+        span = [q for q, _ in pts[lo:hi + 1]]
+        out["band"] = [min(span), max(span)]
         out["band_width"] = out["band"][1] - out["band"][0]
         out["band_levels_between"] = hi - lo - 1
     return out
@@ -307,7 +313,8 @@ def comparison_lines(gathered: dict) -> list[str]:
         lo, hi = min(means), max(means)
         rel = "above" if lo > gathered["Qt_plunging_limit"] else "below" if hi < gathered["Qt_plunging_limit"] \
             else "around"
-        out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: transition at Qt {lo:.3f}-{hi:.3f} (the "
-                   f"branches' means), {rel} the 0.25 bound"
+        at = f"{lo:.3f}" if len(means) == 1 else f"{lo:.3f}-{hi:.3f} (the rising and falling means)"
+        out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: by the floor flow at Qt {at}, {rel} the "
+                   "0.25 bound"
                    + (f" ({hi / gathered['Qt_plunging_limit']:.2f}x it)" if rel == "above" else "") + ".")
     return out

@@ -100,6 +100,12 @@ def test_the_transition_is_where_the_plunging_fraction_crosses_a_half():
     assert t["band"] == [0.2, 0.5] and t["band_width"] == pytest.approx(0.3) and t["band_levels_between"] == 2
     assert t["crossings"] == 1 and t["direction"] == "plunging to streaming"
     assert transition(levels[:2])["why"] == "plunges at every level"
+    switching = [_level("rising", k, q, f) for k, (q, f) in enumerate([(0.37, 0.0), (0.52, 0.0), (0.45, 1.0),
+                                                                      (0.79, 0.0), (0.9, 0.0)])]
+    t = transition(switching)  # streams, plunges at less discharge, streams again: no change of regime
+    assert t["Qt"] is None and t["why"] == "streams at its first and last levels (2 crossings between)"
+    t = transition(switching[2:] + [_level("rising", 5, 1.0, 0.0)])
+    assert t["Qt"] == pytest.approx(0.62) and t["band"] == [0.45, 0.79]
     falling = [_level("falling", k, q, f) for k, (q, f) in enumerate([(0.5, 0.0), (0.3, 1.0)])]
     assert transition(falling)["Qt"] == pytest.approx(0.4)
     assert transition(falling)["direction"] == "streaming to plunging"
