@@ -53,12 +53,18 @@ def run_map(out: Path, todo: list[Branch], workers: int | None, scheduler: str |
             bar.set_postfix_str(f"{b.id}: {result['status']}", refresh=False)
             bar.update(1)
 
-    # MPS's branches are the longer ones (one thread against interFoam's compiled solver): first.
-    order = sorted(todo, key=lambda b: (b.repeat, b.solver != "mps"))
+    # The first repeat of every branch, slope by slope (the seed's first), then the next: a sweep cut
+    # short has whole slopes, and the scatter of the first slope's both solvers soonest.
+    order = sorted(todo, key=lambda b: (b.repeat, _slope_rank(b.slope), b.solver))
     dispatch(run_branch, order, str(out), workers, scheduler, done, key=lambda b: f"regime-{b.id}")
     if bar is not None:
         bar.close()
     return [results[b.id] for b in todo]
+
+
+def _slope_rank(slope: float) -> int:
+    near = [k for k, s in enumerate(SLOPES) if abs(s - slope) < 1e-9]
+    return near[0] if near else len(SLOPES)
 
 
 def partial(out: Path, todo: list[Branch]) -> list[dict]:
