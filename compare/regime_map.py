@@ -48,7 +48,9 @@ def run_map(out: Path, todo: list[Branch], workers: int | None, scheduler: str |
         bar = tqdm(total=len(todo), unit="branch", desc="regime map")
 
     def done(b: Branch, result: dict) -> None:
-        results[b.id] = result
+        # A worker lost (killed, interrupted) gives no levels: the branch's folder still has them.
+        results[b.id] = {**(read_branch(out, b) or {"levels": []}), **result} if "levels" not in result else result
+        results[b.id].update(branch=b.to_json(), id=b.id)
         if bar is not None:
             bar.set_postfix_str(f"{b.id}: {result['status']}", refresh=False)
             bar.update(1)
@@ -116,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
         failed = [r["id"] for r in results if r["status"] == "failed"]
         print(f"results: {out}/report.md (regime_map.json, regime_map.png; each level in {out}/branches/)")
         if failed:
-            print(f"failed branches (their report rows say where): {', '.join(failed)}", file=sys.stderr)
+            print(f"failed or stopped branches (their report rows say where): {', '.join(failed)}; run the same "
+                  "command again to go on from the level each stopped in", file=sys.stderr)
         return 1 if failed else 0
 
     return run_command(work, errors=(SceneError, CaseError, FoamError, FileNotFoundError),
