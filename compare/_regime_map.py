@@ -181,48 +181,52 @@ def _slope_text(s: float) -> str:
 
 def map_picture(gathered: dict, path) -> None:
     """Qt (log axis) against slope, one panel a solver: each level a marker coloured by its plunging
-    fraction (rising up, falling down), each branch's transition a bar, the 0.25 bound and the
-    seed's pools."""
+    fraction (rising up, falling down; repeats a little higher), each branch's transition a bar
+    (solid: floor flow, dashed: surface), the 0.25 bound and the seed's plunging pool."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
     plt = pyplot()
-    solvers = sorted({g["solver"] for g in gathered["groups"]})
-    fig, axes = plt.subplots(1, max(len(solvers), 1), figsize=(5.2 * max(len(solvers), 1), 3.8), sharey=True,
+    solvers = sorted({g["solver"] for g in gathered["groups"]}) or ["-"]
+    fig, axes = plt.subplots(1, len(solvers), figsize=(5.0 * len(solvers) + 1.2, 3.8), sharey=True, sharex=True,
                              squeeze=False)
     slopes = sorted({g["slope"] for g in gathered["groups"]})
     sc = None
-    for ax, solver in zip(axes[0], solvers, strict=False):
+    for ax, solver in zip(axes[0], solvers, strict=True):
         for g in (g for g in gathered["groups"] if g["solver"] == solver):
             y0 = slopes.index(g["slope"])
             for rp in g["repeats"]:
-                for side, dy, marker in (("rising", 0.12, "^"), ("falling", -0.12, "v")):
-                    lv = rp[side]["levels"]
-                    q = [x["Qt"] for x in lv if x["Qt"] is not None]
-                    f = [level_fraction(x) for x in lv if x["Qt"] is not None]
-                    f = [np.nan if v is None else v for v in f]
-                    yy = y0 + dy + 0.04 * rp["repeat"]
-                    sc = ax.scatter(q, [yy] * len(q), c=f, cmap="coolwarm_r", vmin=0, vmax=1, marker=marker,
-                                    s=28, edgecolors="k", linewidths=0.3)
-                    t = rp[side]["transition"]["Qt"]
-                    if t is not None:
-                        ax.plot([t, t], [yy - 0.08, yy + 0.08], color="k", lw=1.6)
-        ax.axvline(gathered["Qt_plunging_limit"], color="0.4", ls="--", lw=1)
-        for name, ref in gathered["references"].items():  # the seed's pools, where their slope is mapped
-            near = [k for k, s in enumerate(slopes) if ref["slope"] and abs(s - ref["slope"]) < 1e-6]
-            if near:
-                ax.scatter([ref["Qt"]], [near[0]], marker="*", s=90, facecolors="none",
-                           edgecolors="k" if ref["regime"] == "plunging" else "r", label=f"{name} (Qt {ref['Qt']:g})")
+                for side, dy, marker in (("rising", 0.14, "^"), ("falling", -0.14, "v")):
+                    lv = [x for x in rp[side]["levels"] if x["Qt"] is not None]
+                    f = [level_fraction(x) for x in lv]
+                    yy = y0 + dy + (0.08 if dy > 0 else -0.08) * rp["repeat"]
+                    sc = ax.scatter([x["Qt"] for x in lv], [yy] * len(lv), c=[np.nan if v is None else v for v in f],
+                                    cmap="coolwarm_r", vmin=0, vmax=1, marker=marker, s=30, edgecolors="k",
+                                    linewidths=0.3)
+                    for key, style in (("transition", "-"), ("surface_transition", "--")):
+                        t = rp[side][key]["Qt"]
+                        if t is not None:
+                            ax.plot([t, t], [yy - 0.07, yy + 0.07], color="k", lw=1.4, ls=style)
+        ax.axvline(gathered["Qt_plunging_limit"], color="0.4", ls=":", lw=1)
         ax.text(gathered["Qt_plunging_limit"], len(slopes) - 0.45, " Qt = 0.25 (Rajaratnam et al. 1988)", fontsize=7,
                 color="0.3")
+        seed = gathered["references"].get("seed_plunging")  # the seed's streaming pool is another pool (P 0.54 m)
+        near = [k for k, s in enumerate(slopes) if seed and seed["slope"] and abs(s - seed["slope"]) < 1e-6]
+        if near:
+            ax.scatter([seed["Qt"]], [near[0]], marker="*", s=110, facecolors="none", edgecolors="k",
+                       label=f"the seed's plunging pool (Qt {seed['Qt']:g})")
+            ax.legend(fontsize=7, loc="lower right")
         ax.set_xscale("log")
+        ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("Qt = q / (S Lp^1.5 sqrt(g))")
         ax.set_title(f"{solver}: rising (^) and falling (v) levels", fontsize=9)
         ax.set_yticks(range(len(slopes)), [_slope_text(s) for s in slopes])
         ax.set_ylim(-0.6, len(slopes) - 0.3)
         ax.grid(alpha=0.3, which="both")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="lower right")
     axes[0][0].set_ylabel("slope S")
     if sc is not None:
-        fig.colorbar(sc, ax=axes[0].tolist(), label="plunging fraction (bars: transition)")
+        fig.colorbar(sc, ax=axes[0].tolist(), label="plunging fraction; bars: transition (- floor, -- surface)")
     save_png(fig, path)
 
 
