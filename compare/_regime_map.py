@@ -62,9 +62,11 @@ def transition(levels: list[dict], fraction=level_fraction) -> dict:
     band: from the last level whole in the branch's first regime before the first crossing to the
     first level whole in its last regime after the last crossing.  A branch that ends in the regime
     it began in has no transition (``why`` says which)."""
-    pts = [(lv["Qt"], fraction(lv)) for lv in levels if lv.get("Qt") is not None]
-    pts = [(q, f) for q, f in pts if f is not None and math.isfinite(q)]
-    out = {"Qt": None, "bracket": None, "band": None, "band_width": None, "crossings": 0, "levels": len(pts)}
+    full = [(lv["Qt"], fraction(lv), lv.get("water_area")) for lv in levels if lv.get("Qt") is not None]
+    full = [(q, f, a) for q, f, a in full if f is not None and math.isfinite(q)]
+    pts = [(q, f) for q, f, _ in full]
+    out = {"Qt": None, "bracket": None, "band": None, "band_width": None, "crossings": 0, "levels": len(pts),
+           "water": None}
     if len(pts) < 2:
         out["why"] = "fewer than two measured levels"
         return out
@@ -78,8 +80,12 @@ def transition(levels: list[dict], fraction=level_fraction) -> dict:
         return out
     i = crossings[-1]
     (q1, f1), (q2, f2) = pts[i], pts[i + 1]
-    out["Qt"] = q1 + (HALF - f1) / (f2 - f1) * (q2 - q1) if f2 != f1 else 0.5 * (q1 + q2)
+    w = (HALF - f1) / (f2 - f1) if f2 != f1 else 0.5
+    out["Qt"] = q1 + w * (q2 - q1)
     out["bracket"] = sorted([q1, q2])
+    a1, a2 = full[i][2], full[i + 1][2]
+    if a1 is not None and a2 is not None:  # the same crossing in the water held (the sweep's control)
+        out["water"] = a1 + w * (a2 - a1)
     out["direction"] = "plunging to streaming" if above[0] else "streaming to plunging"
     start, end = (1.0, 0.0) if above[0] else (0.0, 1.0)
     lo = max((k for k in range(crossings[0] + 1) if pts[k][1] == start), default=None)
@@ -120,7 +126,7 @@ def gather_map(branches: list[dict]) -> dict:
         spec = b["branch"]
         groups.setdefault((spec["solver"], spec["slope"]), []).append(b)
     rows = []
-    for (solver, slope), bs in sorted(groups.items()):
+    for (solver, slope), bs in sorted(groups.items(), key=lambda kv: (kv[0][0], -kv[0][1])):
         repeats = []
         for b in sorted(bs, key=lambda b: b["branch"]["repeat"]):
             sides = {side: ordered(b["levels"], side) for side in ("rising", "falling")}
@@ -133,10 +139,13 @@ def gather_map(branches: list[dict]) -> dict:
                        [rp["falling"]["transition"]["Qt"] for rp in repeats])
         hs = hysteresis([rp["rising"]["surface_transition"]["Qt"] for rp in repeats],
                         [rp["falling"]["surface_transition"]["Qt"] for rp in repeats])
+        hw = hysteresis([rp["rising"]["transition"]["water"] for rp in repeats],
+                        [rp["falling"]["transition"]["water"] for rp in repeats])
         disagree = [(rp["repeat"], side, x["level"]) for rp in repeats for side in ("rising", "falling")
                     for x in rp[side]["levels"] if x["floor_says"] and x["surface"]
                     and x["floor_says"] != "between" and (x["floor_says"] == "plunging") != (x["surface"] == "nappe")]
         rows.append({"solver": solver, "slope": slope, "repeats": repeats, "hysteresis": h, "surface_hysteresis": hs,
+                     "water_hysteresis": hw,
                      "disagreeing_levels": disagree,
                      "disagreeing_windows": sum(len(lv.get("disagreeing_windows") or []) for b in bs
                                                 for lv in b["levels"]),
@@ -168,6 +177,10 @@ def _transition_cell(t: dict) -> str:
         return t.get("why", "-")
     extra = f", {t['crossings']} crossings" if t["crossings"] > 1 else ""
     return f"{t['Qt']:.3f} (between {t['bracket'][0]:.3f} and {t['bracket'][1]:.3f}{extra})"
+
+
+def _area(v) -> str:
+    return "-" if v is None else f"{v:.4f}"
 
 
 def _qt(v) -> str:
@@ -272,6 +285,14 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
         for name, h in (("floor flow", g["hysteresis"]), ("surface", g["surface_hysteresis"])):
             lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {name} | {_qt(h['rising_mean'])} | "
                          f"{_qt(h['falling_mean'])} | {_qt(h['gap'])} | {_qt(h['scatter'])} | {h['verdict']} |")
+    lines += ["", "The same in the water the pool holds at the floor flow's transition (m^2 per unit width; the "
+              "sweep's control, the same levels on both branches; Qt jumps where a pool switches, the water does "
+              "not):", "", "| solver | slope | rising | falling | gap | scatter over repeats | verdict |",
+              "|---|---|---:|---:|---:|---:|---|"]
+    for g in gathered["groups"]:
+        h = g["water_hysteresis"]
+        lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_area(h['rising_mean'])} | "
+                     f"{_area(h['falling_mean'])} | {_area(h['gap'])} | {_area(h['scatter'])} | {h['verdict']} |")
     lines += ["", "## Against the published bound and the seed", ""]
     lines += comparison_lines(gathered)
     lines += ["", "## Where the two indicators disagree", ""]
@@ -317,8 +338,9 @@ def comparison_lines(gathered: dict) -> list[str]:
         lo, hi = min(means), max(means)
         rel = "above" if lo > gathered["Qt_plunging_limit"] else "below" if hi < gathered["Qt_plunging_limit"] \
             else "around"
-        at = f"{lo:.3f}" if len(means) == 1 else f"{lo:.3f}-{hi:.3f} (the rising and falling means)"
+        limit = gathered["Qt_plunging_limit"]
+        at, times = (f"{lo:.3f}", f"{lo / limit:.2f}x") if len(means) == 1 else \
+            (f"{lo:.3f}-{hi:.3f} (the rising and falling means)", f"{lo / limit:.2f}-{hi / limit:.2f}x")
         out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: by the floor flow at Qt {at}, {rel} the "
-                   "0.25 bound"
-                   + (f" ({hi / gathered['Qt_plunging_limit']:.2f}x it)" if rel == "above" else "") + ".")
+                   "0.25 bound" + (f" ({times} it)" if rel == "above" else "") + ".")
     return out
