@@ -106,7 +106,8 @@ def test_the_transition_is_where_the_plunging_fraction_crosses_a_half():
     assert t["Qt"] is None and t["why"] == "streams at its first and last levels (2 crossings between)"
     t = transition(switching[2:] + [_level("rising", 5, 1.0, 0.0)])
     assert t["Qt"] == pytest.approx(0.62) and t["band"] == [0.45, 0.79]
-    pair = [_level("rising", 3, 0.3, 1.0) | {"water_area": 0.110}, _level("rising", 4, 0.5, 0.0) | {"water_area": 0.116}]
+    pair = [_level("rising", 3, 0.3, 1.0) | {"water_area": 0.110},
+            _level("rising", 4, 0.5, 0.0) | {"water_area": 0.116}]
     assert transition(pair)["water"] == pytest.approx(0.113)  # the crossing in the water held, as in Qt
     falling = [_level("falling", k, q, f) for k, (q, f) in enumerate([(0.5, 0.0), (0.3, 1.0)])]
     assert transition(falling)["Qt"] == pytest.approx(0.4)
