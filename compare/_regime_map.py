@@ -119,6 +119,32 @@ def hysteresis(rising: list[float | None], falling: list[float | None]) -> dict:
     return out
 
 
+def discharge_loop(repeats: list[dict]) -> dict:
+    """Qt at each level of water on the rising and on the falling branch (means over repeats): a
+    pool that holds two flows for one water passes two discharges.  Its scatter: the largest spread
+    of one branch's Qt at one water over the repeats; the verdict compares the largest gap with it."""
+    at: dict[float, dict[str, list[float]]] = {}
+    for rp in repeats:
+        for side in ("rising", "falling"):
+            lv = rp[side]["levels"][(1 if side == "falling" else 0):]  # the falling side's first is the top
+            for x in lv:
+                if x.get("Qt") is not None and x.get("water_area") is not None:
+                    at.setdefault(round(x["water_area"], 3), {"rising": [], "falling": []})[side].append(x["Qt"])
+    rows = [{"water": w, "Qt_rising": float(np.mean(v["rising"])), "Qt_falling": float(np.mean(v["falling"])),
+             "gap": float(np.mean(v["falling"]) - np.mean(v["rising"]))}
+            for w, v in sorted(at.items()) if v["rising"] and v["falling"]]
+    spreads = [float(np.ptp(q)) for v in at.values() for q in v.values() if len(q) > 1]
+    out = {"levels": rows, "scatter": max(spreads) if spreads else None, "largest": None, "verdict": None}
+    if rows:
+        out["largest"] = max(rows, key=lambda r: abs(r["gap"]))
+        if out["scatter"] is None:
+            out["verdict"] = "scatter not measured (one repeat)"
+        else:
+            out["verdict"] = ("two discharges for one water" if abs(out["largest"]["gap"]) > out["scatter"]
+                              else "one discharge for each water")
+    return out
+
+
 def gather_map(branches: list[dict]) -> dict:
     """Per solver and slope: each repeat's branches, transitions and the hysteresis verdict."""
     groups: dict[tuple, list[dict]] = {}
@@ -145,7 +171,7 @@ def gather_map(branches: list[dict]) -> dict:
                     for x in rp[side]["levels"] if x["floor_says"] and x["surface"]
                     and x["floor_says"] != "between" and (x["floor_says"] == "plunging") != (x["surface"] == "nappe")]
         rows.append({"solver": solver, "slope": slope, "repeats": repeats, "hysteresis": h, "surface_hysteresis": hs,
-                     "water_hysteresis": hw,
+                     "water_hysteresis": hw, "discharge_loop": discharge_loop(repeats),
                      "disagreeing_levels": disagree,
                      "disagreeing_windows": sum(len(lv.get("disagreeing_windows") or []) for b in bs
                                                 for lv in b["levels"]),
@@ -293,6 +319,21 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
         h = g["water_hysteresis"]
         lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_area(h['rising_mean'])} | "
                      f"{_area(h['falling_mean'])} | {_area(h['gap'])} | {_area(h['scatter'])} | {h['verdict']} |")
+    lines += ["", "### The discharge at the same water on the two branches", "",
+              "A pool that keeps the flow it has (hysteresis) passes another discharge at the same water when the "
+              "water falls than when it rose (Kamula 2001: near the transition the depth can take two values for "
+              "one discharge).", "",
+              "| solver | slope | largest gap: water (m^2) | Qt rising | Qt falling | falling / rising | scatter over "
+              "repeats | verdict |", "|---|---|---:|---:|---:|---:|---:|---|"]
+    for g in gathered["groups"]:
+        d = g["discharge_loop"]
+        big = d["largest"]
+        if big is None:
+            lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | - | - | - | - | - | no level on both branches |")
+            continue
+        lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_area(big['water'])} | {_qt(big['Qt_rising'])} | "
+                     f"{_qt(big['Qt_falling'])} | {big['Qt_falling'] / big['Qt_rising']:.2f} | {_qt(d['scatter'])} | "
+                     f"{d['verdict']} |")
     lines += ["", "## Against the published bound and the seed", ""]
     lines += comparison_lines(gathered)
     lines += ["", "## Where the two indicators disagree", ""]

@@ -144,6 +144,8 @@ def test_the_map_report_from_synthetic_branches(tmp_path):
     assert grp["repeats"][0]["falling"]["surface_transition"]["Qt"] == pytest.approx(0.35)
     assert grp["surface_hysteresis"]["verdict"] == "none beyond the scatter"  # 0.355 both ways
     assert grp["disagreeing_levels"] == [(0, "falling", 1), (1, "falling", 1)]
+    loop = grp["discharge_loop"]  # the synthetic levels hold no water: nothing to pair
+    assert loop["levels"] == [] and loop["verdict"] is None
     settings = {"area_step": 0.0075, "base_fill": 0.15, "base_time": 18.0, "level_time": 12.0, "resolution": 0.01,
                 "pool_length": 0.6, "weir_height": 0.12, "weir_thickness": 0.03}
     md = report_markdown(g, {}, settings)
