@@ -329,7 +329,8 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
         d = g["discharge_loop"]
         big = d["largest"]
         if big is None:
-            lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | - | - | - | - | - | no level on both branches |")
+            lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | - | - | - | - | - | no level on both "
+                         "branches |")
             continue
         lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_area(big['water'])} | {_qt(big['Qt_rising'])} | "
                      f"{_qt(big['Qt_falling'])} | {big['Qt_falling'] / big['Qt_rising']:.2f} | {_qt(d['scatter'])} | "
