@@ -14,11 +14,13 @@ repeats (the run-to-run scatter); with one repeat the scatter is unmeasured and 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
-from fishway import QT_PLUNGING_LIMIT, pyplot, regime_references, save_png
+from fishway import QT_PLUNGING_LIMIT, RunFileError, pyplot, read_json, regime_references, save_png
 
+from ._regime_runs import qt_resolution
 from ._text import value_text
 
 HALF = 0.5
@@ -114,34 +116,46 @@ def hysteresis(rising: list[float | None], falling: list[float | None]) -> dict:
         out["verdict"] = "no transition on one branch"
     elif out["scatter"] is None:
         out["verdict"] = "scatter not measured (one repeat)"
-    else:
-        out["verdict"] = "hysteresis" if abs(out["gap"]) > out["scatter"] else "none beyond the scatter"
+    else:  # a gap of round-off (both branches crossing between the same two levels) is no gap
+        gap = abs(out["gap"])
+        out["verdict"] = "hysteresis" if gap > out["scatter"] and gap > 1e-9 * abs(out["rising_mean"]) else \
+            "none beyond the scatter"
     return out
 
 
 def discharge_loop(repeats: list[dict]) -> dict:
     """Qt at each level of water on the rising and on the falling branch (means over repeats): a
     pool that holds two flows for one water passes two discharges.  Its scatter: the largest spread
-    of one branch's Qt at one water over the repeats; the verdict compares the largest gap with it."""
-    at: dict[float, dict[str, list[float]]] = {}
+    of one branch's Qt at one water over the repeats, and at least twice what the two levels' own
+    averaging cannot resolve (``Qt_resolution``: standard error or drift); the verdict compares the
+    largest gap with it."""
+    at: dict[float, dict[str, list]] = {}
     for rp in repeats:
         for side in ("rising", "falling"):
             lv = rp[side]["levels"][(1 if side == "falling" else 0):]  # the falling side's first is the top
             for x in lv:
                 if x.get("Qt") is not None and x.get("water_area") is not None:
-                    at.setdefault(round(x["water_area"], 3), {"rising": [], "falling": []})[side].append(x["Qt"])
-    rows = [{"water": w, "Qt_rising": float(np.mean(v["rising"])), "Qt_falling": float(np.mean(v["falling"])),
-             "gap": float(np.mean(v["falling"]) - np.mean(v["rising"]))}
-            for w, v in sorted(at.items()) if v["rising"] and v["falling"]]
-    spreads = [float(np.ptp(q)) for v in at.values() for q in v.values() if len(q) > 1]
-    out = {"levels": rows, "scatter": max(spreads) if spreads else None, "largest": None, "verdict": None}
+                    at.setdefault(round(x["water_area"], 3), {"rising": [], "falling": []})[side].append(
+                        (x["Qt"], x.get("Qt_resolution")))
+    rows = []
+    for w, v in sorted(at.items()):
+        if not (v["rising"] and v["falling"]):
+            continue
+        r, f = np.mean([q for q, _ in v["rising"]]), np.mean([q for q, _ in v["falling"]])
+        se = [e for _, e in v["rising"] + v["falling"] if e is not None]
+        rows.append({"water": w, "Qt_rising": float(r), "Qt_falling": float(f), "gap": float(f - r),
+                     "averaging_floor": 2 * math.sqrt(2) * max(se) if se else 0.0})  # two sigma of a difference
+    spreads = [float(np.ptp([q for q, _ in qs])) for v in at.values() for qs in v.values() if len(qs) > 1]
+    out = {"levels": rows, "scatter": max(spreads) if spreads else None, "largest": None, "bound": None,
+           "verdict": None}
     if rows:
         out["largest"] = max(rows, key=lambda r: abs(r["gap"]))
         if out["scatter"] is None:
             out["verdict"] = "scatter not measured (one repeat)"
         else:
-            out["verdict"] = ("two discharges for one water" if abs(out["largest"]["gap"]) > out["scatter"]
-                              else "one discharge for each water")
+            out["bound"] = max(out["scatter"], out["largest"]["averaging_floor"])
+            out["verdict"] = "two discharges for one water" if abs(out["largest"]["gap"]) > out["bound"] else \
+                "none beyond the scatter"
     return out
 
 
@@ -184,11 +198,24 @@ def _references() -> dict:
     return regime_references()
 
 
+def _resolution_of(run: Path) -> float | None:
+    for name in ("fishway.json", "summary.json"):  # the MPS run's measures, the interFoam case's
+        if (run / name).exists():
+            try:
+                return qt_resolution(read_json(run / name, "a level's measures"))
+            except RunFileError:
+                return None
+    return None
+
+
 def _level_row(lv: dict) -> dict:
-    keys = ("branch", "level", "extension", "water_area", "q_crest", "Qt", "R", "regime", "plunging_fraction",
+    keys = ("branch", "level", "extension", "water_area", "q_crest", "Qt", "Qt_resolution", "R", "regime",
+            "plunging_fraction",
             "regime_over_time", "nappe_fraction", "window_s", "steady_state", "disagreeing_windows", "wall_time_s",
             "folder")
     row = {k: lv.get(k) for k in keys}
+    if row["Qt_resolution"] is None and lv.get("run"):  # a level measured before the key was kept
+        row["Qt_resolution"] = _resolution_of(Path(lv["run"]))
     row["windows"] = [{k: w.get(k) for k in ("start_s", "end_s", "R", "regime", "surface", "agree")}
                       for w in lv.get("windows") or []]
     f, s = level_fraction(lv), surface_fraction(lv)
@@ -323,8 +350,8 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
               "A pool that keeps the flow it has (hysteresis) passes another discharge at the same water when the "
               "water falls than when it rose (Kamula 2001: near the transition the depth can take two values for "
               "one discharge).", "",
-              "| solver | slope | largest gap: water (m^2) | Qt rising | Qt falling | falling / rising | scatter over "
-              "repeats | verdict |", "|---|---|---:|---:|---:|---:|---:|---|"]
+              "| solver | slope | largest gap: water (m^2) | Qt rising | Qt falling | falling / rising | bound: repeats' "
+              "scatter, levels' own resolution | verdict |", "|---|---|---:|---:|---:|---:|---:|---|"]
     for g in gathered["groups"]:
         d = g["discharge_loop"]
         big = d["largest"]
@@ -333,8 +360,8 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
                          "branches |")
             continue
         lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_area(big['water'])} | {_qt(big['Qt_rising'])} | "
-                     f"{_qt(big['Qt_falling'])} | {big['Qt_falling'] / big['Qt_rising']:.2f} | {_qt(d['scatter'])} | "
-                     f"{d['verdict']} |")
+                     f"{_qt(big['Qt_falling'])} | {big['Qt_falling'] / big['Qt_rising']:.2f} | {_qt(d['scatter'])}, "
+                     f"{_qt(big['averaging_floor'])} | {d['verdict']} |")
     lines += ["", "## Against the published bound and the seed", ""]
     lines += comparison_lines(gathered)
     lines += ["", "## Where the two indicators disagree", ""]

@@ -107,7 +107,7 @@ def run_branch(branch: Branch, root: str | Path) -> dict:
     import numba
 
     numba.set_num_threads(THREADS_PER_CASE)
-    folder = Path(root) / "branches" / branch.id
+    folder = Path(root).resolve() / "branches" / branch.id  # absolute: the results name their run folders
     spec = folder / "branch.json"
     if spec.exists() and not same_settings(json.loads(spec.read_text()), branch):
         stale = Path(root) / "stale" / f"{branch.id}__{time.strftime('%Y%m%dT%H%M%S')}"
@@ -230,12 +230,26 @@ def measures(fw: dict, series: Path, pool, spacing: float) -> dict:
             for r in rows if float(r["t"]) >= t0 - 1e-9 and (r.get("water_area") or r.get("in_span")) not in (None, "")]
     windows = fw.get("regime_windows") or {}
     return {"water_area": float(np.mean(area)) if area else None, "q_crest": fw.get("q_crest"), "Qt": fw.get("Qt"),
+            "Qt_resolution": qt_resolution(fw),
             "R": fw.get("R"), "regime": fw.get("regime"),
             "steady_state": {k: steady.get(k) for k in ("start_s", "settled")},
             "plunging_fraction": windows.get("plunging_fraction"), "regime_over_time": windows.get("regime_over_time"),
             "nappe_fraction": windows.get("nappe_fraction"), "window_s": windows.get("window_s"),
             "windows": windows.get("windows", []), "disagreeing_windows": windows.get("disagreeing_windows", []),
             "surface_over_window": _surface_over_window(fw, pool, spacing)}
+
+
+def qt_resolution(fw: dict) -> float | None:
+    """What a level's mean Qt cannot resolve from its own averaging window: the larger of its
+    standard error (the spread of its 1 s discharge means over the root of their number,
+    ``q_spread_1s``, ``developed_period_s``) and the drift between the window's halves (the drift
+    test's relative change of the crest discharge, ``steady_state``) times Qt."""
+    spread, period, q, qt = fw.get("q_spread_1s"), fw.get("developed_period_s"), fw.get("q_crest"), fw.get("Qt")
+    if spread is None or not period or not q or qt is None:
+        return None
+    se = qt * spread / q / math.sqrt(max(int(period[1] - period[0]), 1))
+    drift = (((fw.get("steady_state") or {}).get("drift") or {}).get("q_crest") or {}).get("relative_change")
+    return float(max(se, abs(drift) * abs(qt) if drift is not None and math.isfinite(drift) else 0.0))
 
 
 def _surface_over_window(fw: dict, pool, spacing: float) -> str | None:
