@@ -350,8 +350,8 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
               "A pool that keeps the flow it has (hysteresis) passes another discharge at the same water when the "
               "water falls than when it rose (Kamula 2001: near the transition the depth can take two values for "
               "one discharge).", "",
-              "| solver | slope | largest gap: water (m^2) | Qt rising | Qt falling | falling / rising | bound: repeats' "
-              "scatter, levels' own resolution | verdict |", "|---|---|---:|---:|---:|---:|---:|---|"]
+              "| solver | slope | largest gap: water (m^2) | Qt rising | Qt falling | falling / rising "
+              "| bound: repeats' scatter, levels' own resolution | verdict |", "|---|---|---:|---:|---:|---:|---:|---|"]
     for g in gathered["groups"]:
         d = g["discharge_loop"]
         big = d["largest"]
