@@ -64,9 +64,10 @@ def transition(levels: list[dict], fraction=level_fraction) -> dict:
     band: from the last level whole in the branch's first regime before the first crossing to the
     first level whole in its last regime after the last crossing.  A branch that ends in the regime
     it began in has no transition (``why`` says which)."""
-    full = [(lv["Qt"], fraction(lv), lv.get("water_area")) for lv in levels if lv.get("Qt") is not None]
-    full = [(q, f, a) for q, f, a in full if f is not None and math.isfinite(q)]
-    pts = [(q, f) for q, f, _ in full]
+    full = [(lv["Qt"], fraction(lv), lv.get("water_area"), lv.get("Qt_resolution")) for lv in levels
+            if lv.get("Qt") is not None]
+    full = [x for x in full if x[1] is not None and math.isfinite(x[0])]
+    pts = [(q, f) for q, f, _, _ in full]
     out = {"Qt": None, "bracket": None, "band": None, "band_width": None, "crossings": 0, "levels": len(pts),
            "water": None}
     if len(pts) < 2:
@@ -85,6 +86,8 @@ def transition(levels: list[dict], fraction=level_fraction) -> dict:
     w = (HALF - f1) / (f2 - f1) if f2 != f1 else 0.5
     out["Qt"] = q1 + w * (q2 - q1)
     out["bracket"] = sorted([q1, q2])
+    res = [x[3] for x in full[i:i + 2] if x[3] is not None]
+    out["resolution"] = max(res) if res else None  # what the two levels' own averaging cannot resolve
     a1, a2 = full[i][2], full[i + 1][2]
     if a1 is not None and a2 is not None:  # the same crossing in the water held (the sweep's control)
         out["water"] = a1 + w * (a2 - a1)
@@ -100,8 +103,9 @@ def transition(levels: list[dict], fraction=level_fraction) -> dict:
     return out
 
 
-def hysteresis(rising: list[float | None], falling: list[float | None]) -> dict:
-    """The rising and falling transitions (one a repeat) against the scatter over repeats."""
+def hysteresis(rising: list[float | None], falling: list[float | None], floor: float = 0.0) -> dict:
+    """The rising and falling transitions (one a repeat) against the scatter over repeats, and at
+    least ``floor`` (what the levels' own averaging cannot resolve)."""
     r = [q for q in rising if q is not None]
     f = [q for q in falling if q is not None]
     out = {"rising_mean": float(np.mean(r)) if r else None, "falling_mean": float(np.mean(f)) if f else None,
@@ -118,17 +122,19 @@ def hysteresis(rising: list[float | None], falling: list[float | None]) -> dict:
         out["verdict"] = "scatter not measured (one repeat)"
     else:  # a gap of round-off (both branches crossing between the same two levels) is no gap
         gap = abs(out["gap"])
-        out["verdict"] = "hysteresis" if gap > out["scatter"] and gap > 1e-9 * abs(out["rising_mean"]) else \
+        out["bound"] = max(out["scatter"], floor)
+        out["verdict"] = "hysteresis" if gap > out["bound"] and gap > 1e-9 * abs(out["rising_mean"]) else \
             "none beyond the scatter"
     return out
 
 
 def discharge_loop(repeats: list[dict]) -> dict:
     """Qt at each level of water on the rising and on the falling branch (means over repeats): a
-    pool that holds two flows for one water passes two discharges.  Its scatter: the largest spread
-    of one branch's Qt at one water over the repeats, and at least twice what the two levels' own
-    averaging cannot resolve (``Qt_resolution``: standard error or drift); the verdict compares the
-    largest gap with it."""
+    pool that holds two flows for one water passes two discharges.  Each water's gap is held
+    against its own bound: the larger spread of either branch's Qt there over the repeats, and at
+    least twice what the two levels' own averaging cannot resolve (``Qt_resolution``: standard
+    error or drift; two sigma of a difference).  The verdict: two discharges where some water's gap
+    passes its bound (the largest such gap reported), else none beyond the scatter."""
     at: dict[float, dict[str, list]] = {}
     for rp in repeats:
         for side in ("rising", "falling"):
@@ -137,26 +143,35 @@ def discharge_loop(repeats: list[dict]) -> dict:
                 if x.get("Qt") is not None and x.get("water_area") is not None:
                     at.setdefault(round(x["water_area"], 3), {"rising": [], "falling": []})[side].append(
                         (x["Qt"], x.get("Qt_resolution")))
-    rows = []
+    rows, repeated = [], False
     for w, v in sorted(at.items()):
         if not (v["rising"] and v["falling"]):
             continue
         r, f = np.mean([q for q, _ in v["rising"]]), np.mean([q for q, _ in v["falling"]])
-        se = [e for _, e in v["rising"] + v["falling"] if e is not None]
+        spread = [float(np.ptp([q for q, _ in qs])) for qs in v.values() if len(qs) > 1]
+        repeated |= bool(spread)
+        res = [e for _, e in v["rising"] + v["falling"] if e is not None]
+        floor = 2 * math.sqrt(2) * max(res) if res else 0.0
         rows.append({"water": w, "Qt_rising": float(r), "Qt_falling": float(f), "gap": float(f - r),
-                     "averaging_floor": 2 * math.sqrt(2) * max(se) if se else 0.0})  # two sigma of a difference
-    spreads = [float(np.ptp([q for q, _ in qs])) for v in at.values() for qs in v.values() if len(qs) > 1]
-    out = {"levels": rows, "scatter": max(spreads) if spreads else None, "largest": None, "bound": None,
-           "verdict": None}
-    if rows:
-        out["largest"] = max(rows, key=lambda r: abs(r["gap"]))
-        if out["scatter"] is None:
-            out["verdict"] = "scatter not measured (one repeat)"
-        else:
-            out["bound"] = max(out["scatter"], out["largest"]["averaging_floor"])
-            out["verdict"] = "two discharges for one water" if abs(out["largest"]["gap"]) > out["bound"] else \
-                "none beyond the scatter"
+                     "scatter": max(spread) if spread else None, "averaging_floor": floor,
+                     "bound": max(max(spread) if spread else 0.0, floor)})
+    out = {"levels": rows, "largest": None, "verdict": None}
+    if not rows:
+        return out
+    beyond = [r for r in rows if abs(r["gap"]) > r["bound"]]
+    out["largest"] = max(beyond or rows, key=lambda r: abs(r["gap"]))
+    if not repeated:
+        out["verdict"] = "scatter not measured (one repeat)"
+    else:
+        out["verdict"] = "two discharges for one water" if beyond else "none beyond the scatter"
     return out
+
+
+def _floor(repeats: list[dict], key: str) -> float:
+    """Two sigma of a difference of two transitions whose levels resolve Qt to their ``resolution``."""
+    res = [rp[side][key].get("resolution") for rp in repeats for side in ("rising", "falling")]
+    res = [r for r in res if r is not None]
+    return 2 * math.sqrt(2) * max(res) if res else 0.0
 
 
 def gather_map(branches: list[dict]) -> dict:
@@ -168,6 +183,9 @@ def gather_map(branches: list[dict]) -> dict:
     rows = []
     for (solver, slope), bs in sorted(groups.items(), key=lambda kv: (kv[0][0], -kv[0][1])):
         repeats = []
+        for lv in (lv for b in bs for lv in b["levels"]):
+            if lv.get("Qt_resolution") is None and lv.get("run"):  # a level measured before the key was kept
+                lv["Qt_resolution"] = _resolution_of(Path(lv["run"]))
         for b in sorted(bs, key=lambda b: b["branch"]["repeat"]):
             sides = {side: ordered(b["levels"], side) for side in ("rising", "falling")}
             repeats.append({"repeat": b["branch"]["repeat"], "status": b["status"], "error": b.get("error"),
@@ -176,9 +194,10 @@ def gather_map(branches: list[dict]) -> dict:
                                       "levels": [_level_row(x) for x in lv]}
                                for side, lv in sides.items()}})
         h = hysteresis([rp["rising"]["transition"]["Qt"] for rp in repeats],
-                       [rp["falling"]["transition"]["Qt"] for rp in repeats])
+                       [rp["falling"]["transition"]["Qt"] for rp in repeats], _floor(repeats, "transition"))
         hs = hysteresis([rp["rising"]["surface_transition"]["Qt"] for rp in repeats],
-                        [rp["falling"]["surface_transition"]["Qt"] for rp in repeats])
+                        [rp["falling"]["surface_transition"]["Qt"] for rp in repeats],
+                        _floor(repeats, "surface_transition"))
         hw = hysteresis([rp["rising"]["transition"]["water"] for rp in repeats],
                         [rp["falling"]["transition"]["water"] for rp in repeats])
         disagree = [(rp["repeat"], side, x["level"]) for rp in repeats for side in ("rising", "falling")
@@ -214,8 +233,6 @@ def _level_row(lv: dict) -> dict:
             "regime_over_time", "nappe_fraction", "window_s", "steady_state", "disagreeing_windows", "wall_time_s",
             "folder")
     row = {k: lv.get(k) for k in keys}
-    if row["Qt_resolution"] is None and lv.get("run"):  # a level measured before the key was kept
-        row["Qt_resolution"] = _resolution_of(Path(lv["run"]))
     row["windows"] = [{k: w.get(k) for k in ("start_s", "end_s", "R", "regime", "surface", "agree")}
                       for w in lv.get("windows") or []]
     f, s = level_fraction(lv), surface_fraction(lv)
@@ -350,8 +367,9 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
               "A pool that keeps the flow it has (hysteresis) passes another discharge at the same water when the "
               "water falls than when it rose (Kamula 2001: near the transition the depth can take two values for "
               "one discharge).", "",
-              "| solver | slope | largest gap: water (m^2) | Qt rising | Qt falling | falling / rising "
-              "| bound: repeats' scatter, levels' own resolution | verdict |", "|---|---|---:|---:|---:|---:|---:|---|"]
+              "| solver | slope | water (m^2) of the largest gap (beyond its bound, if any) | Qt rising | Qt falling "
+              "| falling / rising | its bound: repeats' scatter, levels' own resolution | verdict |",
+              "|---|---|---:|---:|---:|---:|---:|---|"]
     for g in gathered["groups"]:
         d = g["discharge_loop"]
         big = d["largest"]
@@ -360,7 +378,7 @@ def report_markdown(gathered: dict, span: dict, settings: dict) -> str:
                          "branches |")
             continue
         lines.append(f"| {g['solver']} | {_slope_text(g['slope'])} | {_area(big['water'])} | {_qt(big['Qt_rising'])} | "
-                     f"{_qt(big['Qt_falling'])} | {big['Qt_falling'] / big['Qt_rising']:.2f} | {_qt(d['scatter'])}, "
+                     f"{_qt(big['Qt_falling'])} | {big['Qt_falling'] / big['Qt_rising']:.2f} | {_qt(big['scatter'])}, "
                      f"{_qt(big['averaging_floor'])} | {d['verdict']} |")
     lines += ["", "## Against the published bound and the seed", ""]
     lines += comparison_lines(gathered)
