@@ -416,18 +416,18 @@ def comparison_lines(gathered: dict) -> list[str]:
     out = [f"Rajaratnam, Katopodis & Mainali (1988): plunging below Qt = {gathered['Qt_plunging_limit']:g}, one line "
            f"for every slope. The seed: a plunging pool at Qt = {seed_p:g} (slope 1/10, this pool) and a streaming "
            f"one at Qt = {seed_s:g} (slope 1/15, with a taller weir, P = 0.54 m: not this pool)."]
+    limit = gathered["Qt_plunging_limit"]
     for g in gathered["groups"]:
-        h = g["hysteresis"]
-        means = [m for m in (h["rising_mean"], h["falling_mean"]) if m is not None]
-        if not means:
-            out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: no transition within the levels run.")
-            continue
-        lo, hi = min(means), max(means)
-        rel = "above" if lo > gathered["Qt_plunging_limit"] else "below" if hi < gathered["Qt_plunging_limit"] \
-            else "around"
-        limit = gathered["Qt_plunging_limit"]
-        at, times = (f"{lo:.3f}", f"{lo / limit:.2f}x") if len(means) == 1 else \
-            (f"{lo:.3f}-{hi:.3f} (the rising and falling means)", f"{lo / limit:.2f}-{hi / limit:.2f}x")
-        out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: by the floor flow at Qt {at}, {rel} the "
-                   "0.25 bound" + (f" ({times} it)" if rel == "above" else "") + ".")
+        parts = []
+        for name, h in (("the floor flow", g["hysteresis"]), ("the surface", g["surface_hysteresis"])):
+            means = sorted({round(m, 3) for m in (h["rising_mean"], h["falling_mean"]) if m is not None})
+            if not means:
+                parts.append(f"by {name}: no transition within the levels run")
+                continue
+            lo, hi = means[0], means[-1]
+            rel = "above" if lo > limit else "below" if hi < limit else "around"
+            at = f"{lo:.3f}" if lo == hi else f"{lo:.3f}-{hi:.3f} (rising and falling means)"
+            times = f"{lo / limit:.2f}x" if lo == hi else f"{lo / limit:.2f}-{hi / limit:.2f}x"
+            parts.append(f"by {name} at Qt {at}, {rel} the 0.25 bound" + (f" ({times} it)" if rel == "above" else ""))
+        out.append(f"- {g['solver']}, slope {_slope_text(g['slope'])}: " + "; ".join(parts) + ".")
     return out

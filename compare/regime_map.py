@@ -75,7 +75,9 @@ def partial(out: Path, todo: list[Branch]) -> list[dict]:
     for b in todo:
         r = read_branch(out, b)
         if r is not None:
-            got.append({"status": "running", "error": None, "branch": b.to_json(), "id": b.id, **r})
+            whole = len(r["levels"]) == len(b.plan()) and all(lv["status"] == "completed" for lv in r["levels"])
+            got.append({"status": "completed" if whole else "running", "error": None, "branch": b.to_json(),
+                        "id": b.id, **r})
     return got
 
 

@@ -84,7 +84,8 @@ def _regime_map_figures(path: Path) -> dict:
         out.append({"solver": grp["solver"], "slope": grp["slope"], "repeats": len(grp["repeats"]),
                     "floor_rising": h["rising_mean"], "floor_falling": h["falling_mean"], "floor_verdict": h["verdict"],
                     "floor_scatter": h["scatter"], "surface_rising": hs["rising_mean"],
-                    "surface_falling": hs["falling_mean"], "surface_verdict": hs["verdict"]})
+                    "surface_falling": hs["falling_mean"], "surface_verdict": hs["verdict"],
+                    "discharge_loop_verdict": (grp.get("discharge_loop") or {}).get("verdict")})
     return {"groups": out}
 
 
@@ -103,7 +104,9 @@ def regime_map_rows(m: dict) -> list[tuple[str, str, str, str]]:
             measured.append(f"{'MPS' if name == 'mps' else name} floor {_f(grp['floor_rising'], '.2f')} / "
                             f"{_f(grp['floor_falling'], '.2f')}, surface {_f(grp['surface_rising'], '.2f')} / "
                             f"{_f(grp['surface_falling'], '.2f')}")
-            verdicts.append(f"{'MPS' if name == 'mps' else name}: {grp['floor_verdict']}")
+            loop = grp.get("discharge_loop_verdict")
+            verdicts.append(f"{'MPS' if name == 'mps' else name}: " + (f"{loop} (discharge); " if loop else "")
+                            + f"{grp['floor_verdict']} (transition)")
         out.append((f"regime map, slope 1/{1 / slope:.3g}: transition Qt rising / falling (`make regime_map`)",
                     "; ".join(measured), "0.25 (Rajaratnam et al. 1988, one line)", "; ".join(verdicts)))
     return out

@@ -159,7 +159,7 @@ def test_the_map_report_from_synthetic_branches(tmp_path):
     (row,) = regime_map_rows(_regime_map_figures(tmp_path / "regime_map.json"))
     assert row[0].startswith("regime map, slope 1/10")
     assert "MPS floor 0.35 / 0.26, surface 0.35 / 0.35" in row[1]  # 0.355 is 0.35499... in binary
-    assert row[3] == "MPS: hysteresis"
+    assert row[3] == "MPS: hysteresis (transition)"  # the synthetic levels hold no water: no discharge loop
 
 
 def _area_at(level: dict, end: bool) -> float:
