@@ -31,9 +31,8 @@ import numpy as np
 
 from fishway import RunDirectory, atomic_write, load_scene, read_csv_rows, read_json, surface_shape
 
-from ._sweep import ROOT, THREADS_PER_CASE, read_result
+from ._sweep import RESULT, ROOT, THREADS_PER_CASE, read_result
 
-RESULT = "result.json"
 PERTURBATION = 1e-3
 """m/s: the largest random velocity of a repeat's start (a hundredth of the crest velocity's
 scale would do; this is well below any flow speed and above round-off)."""
@@ -203,7 +202,7 @@ def _last_frame(run: Path):
 
 
 def _vof_level(branch: Branch, folder: Path, previous: str | None, area: float, first: bool) -> dict:
-    from openfoam_cases import build_level_case, read_case_info
+    from openfoam_cases import build_level_case
     from openfoam_cases import run_case as run_foam
 
     case = folder / "case"
@@ -213,7 +212,6 @@ def _vof_level(branch: Branch, folder: Path, previous: str | None, area: float, 
         build_level_case(ROOT / branch.scene, branch.resolution, case, previous, area, branch.level_sets(first),
                          perturb=PERTURBATION if first and branch.repeat else 0.0, seed=branch.repeat)
     s = run_foam(case, np=1, progress=False, log=lambda m: None)
-    read_case_info(case)
     return {"run": str(case), "wall_time_s": s["wall_time_s"],
             **measures(s, case / "series.csv", load_scene(case / "scene.toml").fishway, branch.resolution)}
 
