@@ -127,12 +127,17 @@ class NeighbourList:
 
     @property
     def arrays(self):
-        """(images, start, nbr, img): the neighbour structure every operator kernel takes as one argument."""
-        return self.images, self.start, self.nbr, self.img
+        """(images, start, nbr, img): the neighbour structure every operator kernel takes as one
+        argument; img None without periodic images (every pair's is 0), which compiles the kernels
+        without the image lookup (``K.pair_offset``)."""
+        return self.images, self.start, self.nbr, self._image_indices(self.img)
 
     @property
     def near_arrays(self):
         """The same for the pairs within ``near_cutoff + skin`` (all pairs without a near cutoff)."""
         if self.near is None:
             return self.arrays
-        return (self.images, *self.near)
+        return self.images, self.near[0], self.near[1], self._image_indices(self.near[2])
+
+    def _image_indices(self, img):
+        return None if self.translation is None else img

@@ -352,7 +352,7 @@ def test_collision_matches_a_pass_over_every_pair(crowded, wall):
     count = K.collide(p1, v1, nl.arrays, nf, ns, distance, wall * d0, restitution, dt)
     p2, v2 = pos.copy(), vel.copy()
     ref = 0
-    images, start, nbr, img = nl.arrays
+    images, start, nbr, img = nl.images, nl.start, nl.nbr, nl.img  # the stored list (img 0: no periodic images)
     for i in range(nf):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
@@ -361,6 +361,47 @@ def test_collision_matches_a_pass_over_every_pair(crowded, wall):
             ref += K._collide_pair(p2, v2, images, i, j, img[k], nf, distance**2, (wall * d0) ** 2, restitution, dt)
     assert count == ref and count > 0
     assert np.array_equal(v1, v2) and np.array_equal(p1, p2)
+
+
+def test_kernels_without_image_indices_give_the_numbers_of_an_all_zero_image_list():
+    """A scene without periodic images hands the kernels no image indices (``NeighbourList.arrays``:
+    img None), which compiles them without the image lookup; the numbers must be those of the
+    same list with every pair's image 0: the same terms in the same order, so the same numbers
+    to round-off."""
+    d0, re = 0.01, 3.1 * 0.01
+    pos, vel, nf, ns = _cloud(11)
+    nl = NeighbourList(cutoff=re, skin=0.5 * d0, n_rows=ns, n_moving=nf)
+    nl.build(pos)
+    plain = nl.arrays
+    zeros = (nl.images, nl.start, nl.nbr, np.zeros_like(nl.img))
+    assert plain[3] is None and not nl.img.any()
+    p = np.random.default_rng(12).uniform(0.0, 100.0, len(pos))
+    status = np.zeros(ns, np.int8)
+    status[::9] = K.DIRICHLET
+    status[-3:] = K.INACTIVE
+
+    def run(pairs):
+        out = {}
+        out["n"] = np.empty(ns)
+        K.number_density(pos, pairs, ns, re, out["n"])
+        out["visc"] = np.zeros((nf, 2))
+        K.viscous_acceleration(pos, vel, pairs, nf, ns, re, 1.0, out["visc"])
+        out["grad"] = np.empty((nf, 2))
+        K.pressure_gradient(pos, pairs, nf, ns, p, re, K.lattice_constants(3.1)[0], True, True, out["grad"])
+        (u_ptr, u_idx, u_val, diag), b = K.assemble_ppe(pos, pairs, ns, status, p[:ns], re, 1.0, 0.0)
+        out.update(u_ptr=u_ptr, u_idx=u_idx, u_val=u_val, diag=diag, b=b)
+        moved, moving = pos.copy(), vel.copy()
+        out["collisions"] = np.array(K.collide(moved, moving, pairs, nf, ns, 0.5 * d0, 0.5 * d0, 0.2, 1e-4))
+        out.update(moved=moved, moving=moving)
+        return out
+
+    a, b = run(plain), run(zeros)
+    assert a["collisions"] > 0
+    for key in a:
+        # Round-off only: a sum the kernels let LLVM reassociate (``_PAIR_SUMS``) may be vectorised
+        # in another order without the image gather (the number density: 1 ulp; the rest: exact).
+        scale = np.abs(b[key]).max()
+        assert np.allclose(a[key], b[key], rtol=0.0, atol=1e-14 * scale), key
 
 
 @pytest.mark.parametrize("wall_distance, passes", [(0.5, True), (0.75, False)])

@@ -4,7 +4,8 @@ Conventions (see ``../shared/notes/mps-method.md``):
 - particles are ordered fluid [0, n_fluid), wall [n_fluid, n_solve), dummy [n_solve, n);
 - the neighbour list is CSR (``start``, ``nbr``, ``img``): neighbour ``nbr[k]`` of row ``i`` sits at
   ``pos[nbr[k]] + images[img[k]]``, so a periodic translation (seed eqs. (16)-(17)) is one more row of
-  ``images``; without periodic boundaries ``images`` is ``[[0, 0]]``; the operator kernels take the
+  ``images``; without periodic boundaries ``images`` is ``[[0, 0]]`` and the kernels get ``img`` None
+  (``weights.pair_offset`` then compiles them without the lookup); the operator kernels take the
   four as one tuple ``pairs = (images, start, nbr, img)``, and ``weights.pair_offset`` is the one
   place a pair's r_ij is formed; a kernel takes a tuple's arrays by index, never by unpacking
   (numba 0.68's parallel loops lose the writes through unpacked tuple elements);

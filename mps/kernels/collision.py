@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import pair_offset
+from .weights import pair_image, pair_offset
 
 _COLLISION_SLOTS = 8
 
@@ -38,7 +38,7 @@ def _collision_candidates(pos, pairs, n_fluid, n_solve, scan2, slots):
             slots[i * width + min(c, _COLLISION_SLOTS)] = k
             # The rare close pair first: the order test after it is then seldom evaluated.
             close = dx * dx + dy * dy < scan2
-            c += 1 if close and (j < solved) and ((j >= fluid) or (j > i) or (img[k] != 0)) else 0
+            c += 1 if close and (j < solved) and ((j >= fluid) or (j > i) or (pair_image(img, k) != 0)) else 0
         counts[i] = c
     return counts
 
@@ -104,14 +104,14 @@ def collide(pos, vel, pairs, n_fluid, n_solve, distance, wall_distance, restitut
         for i in range(n_fluid):
             for k in range(start[i], start[i + 1]):
                 j = nbr[k]
-                if j >= np.uint32(n_solve) or (j < np.uint32(n_fluid) and j <= i and img[k] == 0):
+                if j >= np.uint32(n_solve) or (j < np.uint32(n_fluid) and j <= i and pair_image(img, k) == 0):
                     continue
-                if _collide_pair(pos, vel, images, i, j, img[k], n_fluid, d2, d2_wall, restitution, dt):
+                if _collide_pair(pos, vel, images, i, j, pair_image(img, k), n_fluid, d2, d2_wall, restitution, dt):
                     count += 1
         return count
     for i in range(n_fluid):
         for c in range(counts[i]):
             k = slots[i * (_COLLISION_SLOTS + 1) + c]
-            if _collide_pair(pos, vel, images, i, nbr[k], img[k], n_fluid, d2, d2_wall, restitution, dt):
+            if _collide_pair(pos, vel, images, i, nbr[k], pair_image(img, k), n_fluid, d2, d2_wall, restitution, dt):
                 count += 1
     return count

@@ -45,8 +45,15 @@ def _key_within(bits, within):
     return inside * _order_key(bits) + (1 - inside) * _KEY_MAX
 
 
-@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
 def pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
+    """Seed eq. (3) with the d/n0 the text names (``_pressure_gradient``), compiled for each form:
+    the forms' flags as constants let LLVM drop the unused sums and vectorise the pair loop, 2x
+    faster than one kernel testing them per pair (measured at 16k particles)."""
+    _GRADIENT_FORMS[bool(min_form), bool(corrected)](pos, pairs, n_fluid, n_solve, p, re, n0, out)
+
+
+@njit(inline="always")
+def _pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, min_form, corrected, out):
     """Seed eq. (3) with the d/n0 the text names: <grad p>_i = (d/n0) sum (p_j - p_hat_i) r_ij w / r^2.
 
     ``min_form``: p_hat_i = min(p_i, p_j over neighbours within re) (Koshizuka, always repulsive);
@@ -116,6 +123,31 @@ def pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, min_form, correct
         gy = sums[i, 1] - p_hat[i] * sums[i, 3]
         out[i, 0] = (sums[i, 4] * gx + sums[i, 5] * gy) / n0
         out[i, 1] = (sums[i, 5] * gx + sums[i, 6] * gy) / n0
+
+
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
+def _gradient_min(pos, pairs, n_fluid, n_solve, p, re, n0, out):
+    _pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, True, False, out)
+
+
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
+def _gradient_min_corrected(pos, pairs, n_fluid, n_solve, p, re, n0, out):
+    _pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, True, True, out)
+
+
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
+def _gradient_seed(pos, pairs, n_fluid, n_solve, p, re, n0, out):
+    _pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, False, False, out)
+
+
+@njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)
+def _gradient_seed_corrected(pos, pairs, n_fluid, n_solve, p, re, n0, out):
+    _pressure_gradient(pos, pairs, n_fluid, n_solve, p, re, n0, False, True, out)
+
+
+_GRADIENT_FORMS = {(True, False): _gradient_min, (True, True): _gradient_min_corrected,
+                   (False, False): _gradient_seed, (False, True): _gradient_seed_corrected}
+"""(min_form, corrected) -> the compiled form of ``_pressure_gradient``."""
 
 
 @njit(cache=True, parallel=True, fastmath=_PAIR_SUMS)

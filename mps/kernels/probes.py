@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .weights import weight_r2
+from .weights import pair_offset, weight_r2
 
 
 @njit(cache=True, parallel=True)
@@ -56,8 +56,7 @@ def pressure_deviation(pos, p, pairs, n_fluid, n_solve, status, unknown, re, out
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             if j < np.uint32(n_solve):
-                dx = pos[j, 0] + images[img[k], 0] - xi
-                dy = pos[j, 1] + images[img[k], 1] - yi
+                dx, dy = pair_offset(pos, images, img, j, k, xi, yi)
                 w = weight_r2(dx * dx + dy * dy, re)
                 sw += w
                 swp += w * p[j]
