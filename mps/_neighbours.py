@@ -42,6 +42,8 @@ class NeighbourList:
         self.builds = 0
         self.capacity = 64
         """Slots per row in K.verlet_list's single pass (grown on overflow, fitted after each build)."""
+        self.near_capacity = 32
+        """The same for the near list."""
 
     def set_periodic_span(self, x0: float, length: float) -> None:
         self.periodic_x = (float(x0), float(length))
@@ -68,19 +70,26 @@ class NeighbourList:
         # Far-flung particles are clamped into edge cells (still correct); cap the grid's size.
         nx, ny = min(nx, 4096), min(ny, 4096)
         cell_start, order = K.build_cells(entry_pos, lo[0], lo[1], cell, nx, ny)
+        rc_near = 0.0 if self.near_cutoff is None else self.near_cutoff + self.skin
         while True:
-            start, nbr, img = K.verlet_list(pos, self.n_rows, entry_pos, entry_idx, entry_img, cell_start, order,
-                                            (lo[0], lo[1], cell, nx, ny), self.rc, self.capacity)
-            if start[-1] >= 0:
+            start, nbr, img, near_start, near_nbr, near_img = K.verlet_list(
+                pos, self.n_rows, entry_pos, entry_idx, entry_img, cell_start, order, (lo[0], lo[1], cell, nx, ny),
+                self.rc, self.capacity, rc_near, self.near_capacity)
+            if start[-1] >= 0 and near_start[-1] >= 0:
                 break
-            self.capacity *= 2  # a row had more neighbours than slots: retry with twice as many
+            # A row had more neighbours than slots: retry with twice as many.
+            if start[-1] < 0:
+                self.capacity *= 2
+            if near_start[-1] < 0:
+                self.near_capacity *= 2
         if self.n_rows:
             # Slots for the next build: the most crowded row now, with room to spare.
             self.capacity = max(16, int(1.25 * np.diff(start).max()) + 8)
+            if rc_near > 0.0:
+                self.near_capacity = max(16, int(1.25 * np.diff(near_start).max()) + 8)
         self.start, self.nbr, self.img = start, nbr, img
         if self.near_cutoff is not None:
-            self.near = K.near_sublist(pos, self.images, self.start, self.nbr, self.img, self.n_rows,
-                                       self.near_cutoff + self.skin)
+            self.near = (near_start, near_nbr, near_img)
         self.ref_pos = pos[: self.n_moving].copy()
         self.builds += 1
 

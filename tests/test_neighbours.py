@@ -40,6 +40,30 @@ def test_verlet_list_matches_brute_force(n, seed):
     assert listed_pairs(nl) == brute_pairs(pos, n, nl.rc, nl.images)
 
 
+@settings(max_examples=25, deadline=None)
+@given(st.integers(min_value=2, max_value=120), st.integers(min_value=0, max_value=10_000), st.booleans())
+def test_near_list_is_the_verlet_lists_pairs_within_its_radius_in_order(n, seed, periodic):
+    """The near list (the short radius's loops: number density, gradient, collision) is built in the
+    Verlet list's own pass: every pair of the full list within near_cutoff + skin, in the full
+    list's order, and nothing else; with periodic images too.  A small starting room makes the
+    build retry with more slots."""
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(0.0, 0.2, size=(n, 2))
+    nl = NeighbourList(cutoff=0.03, skin=0.005, n_rows=n, n_moving=n, near_cutoff=0.015,
+                       translation=(0.2, -0.01) if periodic else None)
+    if periodic:
+        nl.set_periodic_span(0.0, 0.2)
+    nl.capacity, nl.near_capacity = 2, 1
+    nl.build(pos)
+    assert listed_pairs(nl) == brute_pairs(pos, n, nl.rc, nl.images)
+    near_start, near_nbr, near_img = nl.near
+    rc2 = (nl.near_cutoff + nl.skin) ** 2
+    for i in range(n):
+        full = [(int(nl.nbr[k]), int(nl.img[k])) for k in range(nl.start[i], nl.start[i + 1])]
+        kept = [(j, m) for j, m in full if ((pos[j] + nl.images[m] - pos[i]) ** 2).sum() < rc2]
+        assert [(int(near_nbr[k]), int(near_img[k])) for k in range(near_start[i], near_start[i + 1])] == kept
+
+
 def test_far_flung_particle_is_still_found():
     # One particle far above the rest: the grid is capped and clamps it; pairs stay correct.
     pos = np.array([[0.0, 0.0], [0.01, 0.0], [0.0, 1e4], [0.0, 1e4 + 0.01]])

@@ -72,7 +72,6 @@ from .neighbours import (  # noqa: F401
     _cell_of,
     build_cells,
     max_displacement,
-    near_sublist,
     shift_pair_images,
     verlet_list,
 )
