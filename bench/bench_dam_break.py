@@ -59,6 +59,12 @@ CPU_SHARE = 0.9
 """A one-thread run whose CPU time is below this share of its wall time is marked busy: it waited
 for a core (idle machine: 1.00).  Not applied to more threads, whose share also falls where the
 step runs serial parts (CG's vector sweeps below 16k rows): 0.89 at 1e3 on two threads, idle."""
+STREAM_SLOWER = 1.15
+"""A bench whose median stream calibration is this much above the recorded bench's (same CPU model
+and core count) caught a slow phase of the host: it is kept beside the record, not over it
+(``--force`` records it).  Measured 2026-12-24: a run at 7.7-10.4 ms (median 8.7) against the
+record's 6.1-7.9 (median 6.6) was 1.2-1.8x slower at every size, no process of its own busy; the
+same machine's idle runs sit within 10 % of one another."""
 TARGETS = {"particle_steps_per_second_at_16k_one_thread": 8.75e5, "cost_growth_1e3_to_1e6_at_most": 1.3,
            "two_thread_speedup_from_16k_at_least": 1.8}
 """Issue 33: 5x MPS-Basic's 175k particle-steps/s at 16k and rtol 1e-6 on one thread; cost per
@@ -206,6 +212,27 @@ def busy_reason(run: dict) -> str | None:
         return (f"CPU time {run['cpu_per_thread_wall']:.2f} of threads x wall (below {CPU_SHARE}): "
                 "its threads waited for cores")
     return None
+
+
+def slow_phase(bench: dict, recorded: dict | None) -> str | None:
+    """Why ``bench`` (the entry about to be written) must not replace ``recorded``, or None: its
+    median memory-stream calibration above ``STREAM_SLOWER`` times the record's, on a machine of the
+    same CPU model and core count (another machine is not compared)."""
+    if not recorded:
+        return None
+    machine, before = bench.get("machine", {}), recorded.get("machine", {})
+    if (machine.get("cpu_model"), machine.get("cpus")) != (before.get("cpu_model"), before.get("cpus")):
+        return None
+    now, then = (_median_stream(b) for b in (bench, recorded))
+    if now is None or then is None or now <= STREAM_SLOWER * then:
+        return None
+    return (f"its memory stream took {now:.1f} ms (median over its levels) against the recorded bench's "
+            f"{then:.1f} ms: the host is in a slow phase")
+
+
+def _median_stream(bench: dict) -> float | None:
+    values = [r["stream_calibration_ms"] for r in bench.get("levels", []) if r.get("stream_calibration_ms")]
+    return statistics.median(values) if values else None
 
 
 def _child(across: int, threads: int, window: float) -> dict:
@@ -374,6 +401,8 @@ def main(argv=None) -> int:
     ap.add_argument("--table", action="store_true", help="print docs/speed.md's table of the recorded bench (--out)")
     ap.add_argument("--docs", default=None, metavar="PAGE",
                     help="after the bench (or with --table), write its table between the markers of PAGE")
+    ap.add_argument("--force", action="store_true",
+                    help="record the bench even if it ran in a slow phase of the host (see STREAM_SLOWER)")
     ap.add_argument("--child", nargs=3, metavar=("ACROSS", "THREADS", "WINDOW"), help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
@@ -416,7 +445,7 @@ def main(argv=None) -> int:
               flush=True)
     out = Path(args.out)
     existing = json.loads(out.read_text()) if out.exists() else {}
-    existing["mps_dam_break"] = {
+    entry = {
         "what": (f"the MPS dam break (scenes/dam_break.toml) from the release to {args.window} s at every "
                  "size, "
                  "each (size, threads) in its own process, the median of its idle runs; see bench/bench_dam_break.py"),
@@ -426,8 +455,18 @@ def main(argv=None) -> int:
         "provenance": provenance("bench_dam_break", started, now_utc(), threads={"numba": args.threads}),
         **s,
     }
+    slow = None if args.force else slow_phase(entry, existing.get("mps_dam_break"))
+    if slow:  # kept, not lost, but not the record
+        existing["mps_dam_break_slow_phase"] = {**entry, "not_recorded_because": slow}
+    else:
+        existing["mps_dam_break"] = entry
+        existing.pop("mps_dam_break_slow_phase", None)
     out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(out, json.dumps(existing, indent=2) + "\n")
+    if slow:
+        print(f"bench: not recorded over the bench of {existing['mps_dam_break'].get('measured_on')}: {slow}; "
+              f"kept as mps_dam_break_slow_phase in {out} (--force records it)")
+        return 0
     m = s["measured"]
     print(f"one thread: cost per particle-step grows {m['cost_growth_1e3_to_1e6'] or float('nan'):.2f}x by size; "
           f"two threads from 16k: {m['two_thread_speedup_from_16k'] or float('nan'):.2f}x; "

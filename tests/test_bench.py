@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from bench.bench_dam_break import BUSY_CORES, across_for, busy_reason, measure, summarise
+from bench.bench_dam_break import BUSY_CORES, STREAM_SLOWER, across_for, busy_reason, measure, slow_phase, summarise
 
 
 @pytest.mark.parametrize("solved", [1_000, 10_000, 16_000, 100_000, 1_000_000])
@@ -50,6 +50,52 @@ def test_a_run_beside_another_job_is_marked_busy():
     assert "other processes" in busy_reason({**idle, "other_processes_cores": BUSY_CORES + 0.5})
     assert "waited for cores" in busy_reason({**idle, "threads": 1, "cpu_per_thread_wall": 0.5})
     assert busy_reason({**idle, "threads": 2, "cpu_per_thread_wall": 0.8}) is None  # serial parts, not a busy machine
+
+
+def test_a_bench_in_a_slow_phase_of_the_host_is_kept_beside_the_record_not_over_it():
+    """The host's memory speed drifts with what its neighbours run, with nothing of this machine
+    busy: a bench whose stream calibration (median over its levels) is well above the record's, on
+    the same CPU model and core count, is not recorded over it; another machine is not compared."""
+    def bench(*streams, model="AMD EPYC", cpus=2):
+        return {"machine": {"cpu_model": model, "cpus": cpus},
+                "levels": [{"stream_calibration_ms": v} for v in streams]}
+
+    record = bench(6.6, 6.1, 7.9)  # median 6.6
+    assert slow_phase(bench(6.5, 7.0, 7.8), record) is None
+    slowest_kept = STREAM_SLOWER * 6.6
+    assert slow_phase(bench(slowest_kept - 0.01, 6.0, 9.0), record) is None
+    assert "slow phase" in slow_phase(bench(7.7, 8.7, 10.4), record)  # 2026-12-24's slow run
+    assert slow_phase(bench(7.7, 8.7, 10.4, model="Intel Xeon"), record) is None
+    assert slow_phase(bench(7.7, 8.7, 10.4, cpus=16), record) is None
+    assert slow_phase(bench(8.7), None) is None  # nothing recorded yet
+
+
+def test_the_bench_keeps_its_record_when_a_later_run_caught_a_slow_phase(tmp_path, monkeypatch):
+    import json
+
+    import bench.bench_dam_break as bd
+
+    stream = {"ms": 6.6}
+
+    def child(across, threads, window):
+        return {**_run(2 * across * across, threads, 1000.0), "steps": 4, "cpu_s": 1.0, "cpu_per_thread_wall": 1.0,
+                "other_processes_cores": 0.0, "time_share": {}, "ppe_mean_iterations": 17.0,
+                "stream_calibration_ms": stream["ms"]}
+
+    monkeypatch.setattr(bd, "_child", child)
+    out = tmp_path / "results.json"
+    argv = ["--sizes", "1000", "--threads", "1", "--repeats", "1", "--out", str(out)]
+    assert bd.main(argv) == 0
+    first = json.loads(out.read_text())["mps_dam_break"]
+    stream["ms"] = 9.0  # the host slowed down
+    assert bd.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["mps_dam_break"] == first
+    assert "slow phase" in data["mps_dam_break_slow_phase"]["not_recorded_because"]
+    assert bd.main([*argv, "--force"]) == 0
+    data = json.loads(out.read_text())
+    assert data["mps_dam_break"]["levels"][0]["stream_calibration_ms"] == 9.0
+    assert "mps_dam_break_slow_phase" not in data
 
 
 def test_one_tiny_run_records_every_figure():
