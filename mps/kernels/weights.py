@@ -69,38 +69,43 @@ def lattice_constants(re):
     return sw, swr2 / sw, count
 
 
+def _plain_offset(pos, images, img, j, k, xi, yi):
+    return pos[j, 0] - xi, pos[j, 1] - yi
+
+
+def _imaged_offset(pos, images, img, j, k, xi, yi):
+    return pos[j, 0] + images[img[k], 0] - xi, pos[j, 1] + images[img[k], 1] - yi
+
+
 def pair_offset(pos, images, img, j, k, xi, yi):
     """r_ij = r_j + image - r_i of pair ``k`` of a row at (xi, yi), neighbour ``j = nbr[k]``: the
     one place a pair's periodic image is applied (seed eqs. (16)-(17)).  ``img`` None (a scene
     without periodic images, ``NeighbourList.arrays``) compiles the kernels without the image
     lookup: 1.7x faster on the viscosity loop at 16k (measured; the same numbers, up to the order of a
     reassociated sum)."""
-    if img is None:
-        return pos[j, 0] - xi, pos[j, 1] - yi
-    return pos[j, 0] + images[img[k], 0] - xi, pos[j, 1] + images[img[k], 1] - yi
+    return (_plain_offset if img is None else _imaged_offset)(pos, images, img, j, k, xi, yi)
 
 
 @overload(pair_offset, inline="always")
 def _pair_offset(pos, images, img, j, k, xi, yi):
     """``pair_offset`` compiled for the type of ``img``: the plain difference for None."""
-    if isinstance(img, types.NoneType):
-        def plain(pos, images, img, j, k, xi, yi):
-            return pos[j, 0] - xi, pos[j, 1] - yi
-        return plain
+    return _plain_offset if isinstance(img, types.NoneType) else _imaged_offset
 
-    def imaged(pos, images, img, j, k, xi, yi):
-        return pos[j, 0] + images[img[k], 0] - xi, pos[j, 1] + images[img[k], 1] - yi
-    return imaged
+
+def _no_image(img, k):
+    return np.uint8(0)
+
+
+def _stored_image(img, k):
+    return img[k]
 
 
 def pair_image(img, k):
     """The image index of pair ``k`` (0, the particle itself, where ``img`` is None)."""
-    return 0 if img is None else int(img[k])
+    return (_no_image if img is None else _stored_image)(img, k)
 
 
 @overload(pair_image, inline="always")
 def _pair_image(img, k):
     """``pair_image`` compiled for the type of ``img``."""
-    if isinstance(img, types.NoneType):
-        return lambda img, k: np.uint8(0)
-    return lambda img, k: img[k]
+    return _no_image if isinstance(img, types.NoneType) else _stored_image
