@@ -45,9 +45,17 @@ openfoam:
 	  fi; }
 
 # The test suite (fast versions of the physics checks; CI runs this through .ci/run).  The
-# OpenFOAM tests run too: a missing interFoam fails them instead of skipping them.
+# OpenFOAM tests run too: a missing interFoam fails them instead of skipping them.  TEST_WORKERS
+# processes share the tests (pytest-xdist, each idle worker takes tests from the busiest): much of
+# the suite is serial (numba's compiles, interFoam on one rank, Python), so two on 2 cores take
+# 12 minutes where one takes 18.
+TEST_WORKERS ?= 2
+export FISHWAY_TEST_WORKERS := $(value TEST_WORKERS)
+unexport TEST_WORKERS
 test: $(STAMP) openfoam
-	FISHWAY_REQUIRE_OPENFOAM=1 $(PY) -m pytest -q
+	@case "$$FISHWAY_TEST_WORKERS" in ''|*[!0-9]*|0) \
+	  echo "TEST_WORKERS: '$$FISHWAY_TEST_WORKERS' is not a number of worker processes (1, 2, ...)" >&2; exit 2;; esac
+	FISHWAY_REQUIRE_OPENFOAM=1 $(PY) -m pytest -q -n "$$FISHWAY_TEST_WORKERS" --dist worksteal
 
 # Main job: the plunging pool-and-weir fishway (seed Fig. 4): 24 s of MPS (results/plunging/mps),
 # 24 s of interFoam on the same scene (results/plunging/vof), their comparison (results/plunging/

@@ -482,11 +482,11 @@ def test_markdown_text_leaves_nothing_for_markdown_or_html_to_act_on():
 def test_make_variables_cannot_run_commands(tmp_path):
     """Each value reaches the tools through the environment as typed: neither make's $(shell) nor
     the shell's ; and quotes run anything (``make -n`` expands every variable a recipe uses)."""
-    marks = [tmp_path / f"m{i}" for i in range(5)]
-    r = subprocess.run(["make", "-n", "plunging", "vof_convergence", "vof_cascade", "accuracy",
+    marks = [tmp_path / f"m{i}" for i in range(6)]
+    r = subprocess.run(["make", "-n", "plunging", "vof_convergence", "vof_cascade", "accuracy", "test",
                         f"SET=x$(shell touch {marks[0]})", f"VOF_DX=0.01; touch {marks[1]}",
                         f"VOF_SET=it's\"; touch {marks[2]}; \"", f"CASE=plunging; touch {marks[3]}",
-                        f"ACCURACY_ARGS=--quick; touch {marks[4]}"],
+                        f"ACCURACY_ARGS=--quick; touch {marks[4]}", f"TEST_WORKERS=2; touch {marks[5]}"],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert not any(m.exists() for m in marks)
