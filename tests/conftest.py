@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
-from mps import load_scene
-
 ROOT = Path(__file__).resolve().parent.parent
+
+if os.environ.get("PYTEST_XDIST_WORKER") and "NUMBA_CACHE_DIR" not in os.environ:
+    # One numba cache per xdist worker (and the runs it starts), set before numba is imported: two
+    # processes adding different overloads of one function at once can leave an index naming the
+    # other's data file (numba.core.caching.IndexDataCacheFile.save reads, then writes, the index).
+    os.environ["NUMBA_CACHE_DIR"] = str(ROOT / ".numba-cache" / os.environ["PYTEST_XDIST_WORKER"])
+
+from mps import load_scene  # noqa: E402  (after NUMBA_CACHE_DIR)
+
 SCENES = ROOT / "scenes"
 
 
