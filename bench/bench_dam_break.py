@@ -30,6 +30,9 @@ import sys
 import time
 from pathlib import Path
 
+import numba
+import numpy as np
+
 from fishway import atomic_write, cpu_model, now_utc, provenance
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -105,6 +108,26 @@ def stream_calibration_ms(repeats: int = 5) -> float:
     return statistics.median(times)
 
 
+@numba.njit(cache=True, parallel=True)
+def _triad(a, b, c):
+    for i in numba.prange(a.shape[0]):
+        c[i] = a[i] * b[i] + c[i]
+
+
+def threaded_stream_ms(repeats: int = 5) -> float:
+    """ms of a triad c = a * b + c over 4M doubles (96 MB streamed) on this process's numba threads,
+    the median of ``repeats`` after one untimed pass: beside a run, what the machine's main memory
+    gives that many threads (a pair loop or matrix product bound by it cannot scale past it)."""
+    a, b, c = (np.full(4_000_000, v) for v in (1.0, 2.0, 3.0))
+    _triad(a, b, c)
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        _triad(a, b, c)
+        times.append(1e3 * (time.perf_counter() - t0))
+    return statistics.median(times)
+
+
 def _rss_bytes() -> int:
     return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
 
@@ -113,14 +136,13 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
     """The window at ``across`` particles across a with ``threads`` numba threads (in this process,
     whose numba pool must have been started with that many), run from a fresh start as many times
     as fit in ``min_wall`` seconds (at least once): the run of median wall time, with every run's."""
-    import numba
-
     numba.set_num_threads(threads)
     rss_imports = _rss_bytes()
     runs, spent = [], 0.0
     # The other processes' CPU over all the windows (builds included, which are this process's own):
     # /proc/stat counts in clock ticks, too coarse for one window of a few milliseconds.
     calibration = stream_calibration_ms()  # once a level: the machine's speed before its windows
+    threaded = threaded_stream_ms()
     busy0, cpu0, wall0 = busy_seconds(), time.process_time(), time.perf_counter()
     while not runs or spent < min_wall:
         runs.append(_window(across, threads, window))
@@ -129,7 +151,7 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
     runs.sort(key=lambda r: r["wall_s"])
     out = runs[len(runs) // 2]
     out.update(other_processes_cores=None if busy0 is None or busy1 is None else max(0.0, (busy1 - busy0 - cpu) / wall),
-               stream_calibration_ms=calibration, window_runs=len(runs),
+               stream_calibration_ms=calibration, stream_threads_ms=threaded, window_runs=len(runs),
                window_ms_per_step=[r["ms_per_step"] for r in runs],
                peak_rss_bytes=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
                rss_after_imports_bytes=rss_imports)
@@ -137,8 +159,6 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
 
 
 def _window(across: int, threads: int, window: float) -> dict:
-    import numba
-
     from mps import Simulation, load_scene
 
     scene = load_scene(ROOT / "scenes" / "dam_break.toml",
@@ -260,6 +280,14 @@ def paired_speedup(runs: list[dict]) -> dict[str, float]:
     return {str(n): statistics.median(v) for n, v in sorted(pairs.items())}
 
 
+def stream_speedup(runs: list[dict]) -> float | None:
+    """The triad of ``threaded_stream_ms`` on two threads against one: the median of the one-thread
+    runs' times over the median of the two-thread runs' (None where either has none)."""
+    by = {t: [r["stream_threads_ms"] for r in runs if r["threads"] == t and r.get("stream_threads_ms")]
+          for t in (1, 2)}
+    return statistics.median(by[1]) / statistics.median(by[2]) if by[1] and by[2] else None
+
+
 def median_rows(runs: list[dict]) -> list[dict]:
     """Per (size, threads), in order, the run of median wall time among its idle runs (among all
     where none is idle), with its repeat counts and every run's ms a step; the per-step PPE lists
@@ -303,6 +331,7 @@ def summarise(runs: list[dict]) -> dict:
         "levels": rows,
         "cost_growth_by_size_one_thread": growth,
         "two_thread_speedup": speedup,
+        "memory_stream_two_thread_speedup": stream_speedup(runs),
         "memory_bytes_per_particle": {
             f"{a['total_particles']}-{b['total_particles']}": (b["peak_rss_bytes"] - a["peak_rss_bytes"])
             / (b["total_particles"] - a["total_particles"]) for a, b in mem},
@@ -364,6 +393,10 @@ def markdown_table(bench: dict) -> str:
                   + "; ".join(f"{n:,} particles: front {a['front_over_a']:.4f} a, column "
                               f"{a['column_height_over_a']:.4f} a, pressure noise "
                               f"{a['pressure_noise_over_rho_g_2a']:.4f} rho g 2a" for n, a in acc) + "."]
+    if db.get("memory_stream_two_thread_speedup"):
+        lines += ["", "Main memory beside the runs (`threaded_stream_ms`: a triad over 4M doubles on numba's "
+                  f"threads): two threads stream {db['memory_stream_two_thread_speedup']:.2f}x what one does, the "
+                  "most two threads can give a loop bound by main memory."]
     mem = db.get("memory_bytes_per_particle", {})
     if mem:
         lines += ["", "Memory per particle between sizes (peak resident, one thread): "

@@ -35,6 +35,22 @@ def test_growth_is_taken_by_size_and_busy_runs_are_left_out():
     assert s["memory_bytes_per_particle"]["1100-10100"] == pytest.approx(1000)
 
 
+def test_the_memory_streams_two_thread_speed_up_is_recorded_beside_the_runs():
+    from bench.bench_dam_break import markdown_table, threaded_stream_ms
+
+    runs = [{**_run(1_000, 1, 1000.0), "stream_threads_ms": 6.0}, {**_run(1_000, 2, 600.0), "stream_threads_ms": 5.0},
+            {**_run(16_000, 1, 1000.0), "stream_threads_ms": 6.4}, {**_run(16_000, 2, 600.0), "stream_threads_ms": 4.6}]
+    s = summarise(runs)
+    assert s["memory_stream_two_thread_speedup"] == pytest.approx(6.2 / 4.8)  # medians of each thread count
+    assert summarise([_run(1_000, 1, 1000.0), _run(1_000, 2, 600.0)])["memory_stream_two_thread_speedup"] is None
+    for r in s["levels"]:
+        r.update(time_share={}, other_processes_cores=0.0, cpu_per_thread_wall=1.0, ppe_mean_iterations=1.0,
+                 ppe_max_residual=1e-7, steps=1, window_s=[0.0, 0.005])
+    table = markdown_table({"mps_dam_break": {**s, "machine": {"cpu_model": "x", "cpus": 2}}})
+    assert "two threads stream 1.29x what one does" in table
+    assert threaded_stream_ms(repeats=1) > 0.0  # the real triad, on this process's threads
+
+
 def test_the_two_thread_speed_up_is_taken_within_each_sweep():
     # sweep 0 fast, sweep 1 slow (the machine drifted): each sweep's own ratio is 2, the medians' is not
     runs = [{**_run(16_000, 1, 1000.0), "sweep": 0}, {**_run(16_000, 2, 500.0), "sweep": 0},
