@@ -34,6 +34,7 @@ import numba
 import numpy as np
 
 from fishway import atomic_write, cpu_model, now_utc, provenance
+from mps import Simulation, load_scene
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -159,8 +160,6 @@ def measure(across: int, threads: int, window: float = WINDOW_S, min_wall: float
 
 
 def _window(across: int, threads: int, window: float) -> dict:
-    from mps import Simulation, load_scene
-
     scene = load_scene(ROOT / "scenes" / "dam_break.toml",
                        [f"geometry.d0={A / across!r}", f"geometry.tank.height={BENCH_TANK_HEIGHT!r}",
                         "run.frames=false"])

@@ -105,7 +105,8 @@ def provenance(tool: str, started: str, ended: str | None = None, scene: dict | 
         "openfoam": openfoam,
         "host": host(),
         "threads": threads or {},
-        "environment": {k: os.environ[k] for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS") if k in os.environ},
+        "environment": {k: os.environ[k] for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OMP_WAIT_POLICY")
+                        if k in os.environ},
     }
     if scene is not None:
         record["scene"] = scene
