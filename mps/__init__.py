@@ -1,22 +1,16 @@
 """fishway-mps: the semi-implicit MPS method of Koshizuka & Oka as the seed paper uses it
 (Gotoh, Sakai & Shibahara), driven by scene files."""
 
-import os
+from fishway import Scene, SceneError, front_error, martin_moyce
 
-# Set before numba first starts its OpenMP threads: libgomp's default spin-wait makes a two-thread
-# step crawl while another process holds a core (docs/notes/2026-12-24-two-thread-scaling.md).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
-from fishway import Scene, SceneError, front_error, martin_moyce  # noqa: E402
-
-from ._checks import check_mps_scene, load_scene  # noqa: E402
-from ._constants import Constants  # noqa: E402
-from ._effects import EFFECTS  # noqa: E402
-from ._fishway import analyse_run  # noqa: E402
-from ._levels import step_water  # noqa: E402
-from ._pressure import PRESSURE_SOLVERS  # noqa: E402
-from ._simulation import RunInterrupted, Simulation, SimulationError  # noqa: E402
-from .stages import GRADIENTS, LAPLACIANS, REGULARISERS, SOURCES, SURFACES  # noqa: E402
+from ._checks import check_mps_scene, load_scene
+from ._constants import Constants
+from ._effects import EFFECTS
+from ._fishway import analyse_run
+from ._levels import step_water
+from ._pressure import PRESSURE_SOLVERS
+from ._simulation import RunInterrupted, Simulation, SimulationError
+from .stages import GRADIENTS, LAPLACIANS, REGULARISERS, SOURCES, SURFACES
 
 __all__ = [
     "EFFECTS",

@@ -479,19 +479,6 @@ def test_markdown_text_leaves_nothing_for_markdown_or_html_to_act_on():
     assert "&lt;script&gt;" in html
 
 
-def test_numbas_threads_wait_passively_unless_the_user_says_otherwise():
-    """Importing mps sets OpenMP's wait policy before numba starts its threads (libgomp's default
-    spin made a two-thread step at 16k take 689 ms instead of 51 while interFoam held the other
-    core); a policy the user set is kept."""
-    code = "import os, mps; print(os.environ['OMP_WAIT_POLICY'])"
-    env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
-    for policy, expected in ((None, "PASSIVE"), ("ACTIVE", "ACTIVE")):
-        run_env = env if policy is None else {**env, "OMP_WAIT_POLICY": policy}
-        r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=run_env, capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-        assert r.stdout.strip() == expected
-
-
 def test_make_variables_cannot_run_commands(tmp_path):
     """Each value reaches the tools through the environment as typed: neither make's $(shell) nor
     the shell's ; and quotes run anything (``make -n`` expands every variable a recipe uses)."""
