@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from bench.bench_dam_break import BUSY_CORES, STREAM_SLOWER, across_for, busy_reason, measure, slow_phase, summarise
+from bench.bench_dam_break import BUSY_CORES, STREAM_SLOWER, _child, across_for, busy_reason, slow_phase, summarise
 
 
 @pytest.mark.parametrize("solved", [1_000, 10_000, 16_000, 100_000, 1_000_000])
@@ -115,7 +115,9 @@ def test_the_bench_keeps_its_record_when_a_later_run_caught_a_slow_phase(tmp_pat
 
 
 def test_one_tiny_run_records_every_figure():
-    r = measure(6, 1, window=0.004, min_wall=0.0)
+    """One level as the bench runs it: in a process of its own, so that its peak memory is its own
+    (a test worker's high-water mark is whatever test before this one reached)."""
+    r = _child(6, 1, 0.004)
     assert r["steps"] >= 3 and r["threads"] == 1
     assert len(r["ppe_iterations"]) == len(r["ppe_residuals"]) == r["steps"]
     assert max(r["ppe_residuals"]) <= 10 * r["ppe_rtol"]  # the solver's own acceptance: 10x rtol for round-off
