@@ -27,6 +27,7 @@ from bench.bench_dam_break import (
     busy_seconds,
     median_rows,
     paired_speedup,
+    slow_phase,
     stream_calibration_ms,
     window_figures,
     write_table,
@@ -142,6 +143,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="sweeps over the levels (default 3)")
     ap.add_argument("--table", action="store_true", help="print the table of the recorded bench (--out)")
     ap.add_argument("--docs", default=None, metavar="PAGE", help="write the table between the markers of PAGE")
+    ap.add_argument("--force", action="store_true",
+                    help="record the bench even if it ran in a slow phase of the host (as the dam break bench's)")
     ap.add_argument("--child", nargs=2, metavar=("D0", "THREADS"), help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
@@ -161,7 +164,7 @@ def main(argv=None) -> int:
                           f"{r['particle_steps_per_second'] / 1e3:.0f} k particle-steps/s"
                           + (f"  BUSY: {r['busy']}" if r["busy"] else ""), flush=True)
         existing = json.loads(out.read_text()) if out.exists() else {}
-        existing["levels"] = {
+        entry = {
             "what": f"scenes/{SCENE}.toml at each spacing over the same window from rest, each (spacing, threads) "
                     "in its own process, the median of its idle runs; see bench/bench_fishway_levels.py",
             "machine": {"cpus": os.cpu_count(), "cpu_model": cpu_model()},
@@ -169,8 +172,17 @@ def main(argv=None) -> int:
             "provenance": provenance("bench_fishway_levels", started, now_utc(), threads={"numba": a.threads}),
             **summarise(runs),
         }
+        slow = None if a.force else slow_phase(entry, existing.get("levels"))
+        if slow:  # kept, not lost, but not the record
+            existing["levels_slow_phase"] = {**entry, "not_recorded_because": slow}
+        else:
+            existing["levels"] = entry
+            existing.pop("levels_slow_phase", None)
         out.parent.mkdir(parents=True, exist_ok=True)
         atomic_write(out, json.dumps(existing, indent=2) + "\n")
+        if slow:
+            print(f"bench: not recorded over the bench of {existing['levels'].get('measured_on')}: {slow}; "
+                  f"kept as levels_slow_phase in {out} (--force records it)")
     if not out.is_file():
         raise SystemExit(f"{out}: no recorded bench (run the bench first, or give --out)")
     table = markdown_table(json.loads(out.read_text()))

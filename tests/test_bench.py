@@ -114,6 +114,35 @@ def test_the_bench_keeps_its_record_when_a_later_run_caught_a_slow_phase(tmp_pat
     assert "mps_dam_break_slow_phase" not in data
 
 
+def test_the_fishway_bench_keeps_its_record_when_a_later_run_caught_a_slow_phase(tmp_path, monkeypatch):
+    import json
+
+    import bench.bench_fishway_levels as bf
+
+    stream = {"ms": 6.6}
+
+    def child(d0, threads):
+        n = int(0.01 / d0 * 1000)
+        return {**_run(n, threads, 1000.0), "d0_m": d0, "steps": 4, "cpu_s": 1.0, "cpu_per_thread_wall": 1.0,
+                "other_processes_cores": 0.0, "time_share": {}, "ppe_mean_iterations": 8.0, "ppe_max_residual": 1e-4,
+                "window_s": [0.5, 0.75], "stream_calibration_ms": stream["ms"]}
+
+    monkeypatch.setattr(bf, "_child", child)
+    out = tmp_path / "fishway.json"
+    argv = ["--d0", "0.02", "--threads", "1", "--repeats", "1", "--out", str(out)]
+    assert bf.main(argv) == 0
+    first = json.loads(out.read_text())["levels"]
+    stream["ms"] = 9.0  # the host slowed down: the record stays, the run is kept beside it
+    assert bf.main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["levels"] == first
+    assert "slow phase" in data["levels_slow_phase"]["not_recorded_because"]
+    assert bf.main([*argv, "--force"]) == 0
+    data = json.loads(out.read_text())
+    assert data["levels"]["levels"][0]["stream_calibration_ms"] == 9.0
+    assert "levels_slow_phase" not in data
+
+
 def test_one_tiny_run_records_every_figure():
     """One level as the bench runs it: in a process of its own, so that its peak memory is its own
     (a test worker's high-water mark is whatever test before this one reached)."""
