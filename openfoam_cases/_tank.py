@@ -39,6 +39,7 @@ from ._case import (
 )
 from ._foam import FoamError, time_dirs
 from ._mesh import CaseError, _cells
+from ._results import _at, read_dat
 
 TANK_TEMPLATE = Path(__file__).parent / "template_tank"
 KIND = "tank"
@@ -110,6 +111,9 @@ def _write(case: Path, scene: Scene, dx: float, nx: int, ny: int, end_time: floa
     cd["writeInterval"] = t_end
     cd["functions", "lines", "writeInterval"] = dt_out
     cd["functions", "waterVolume", "writeInterval"] = dt_out
+    for name in ("magSqrU", "waterKineticEnergy"):  # computed only at the output times
+        cd["functions", name, "executeInterval"] = dt_out
+    cd["functions", "waterKineticEnergy", "writeInterval"] = dt_out
     z = 0.5 * dx
     cd["functions", "lines", "sets"] = [
         "floor", {"type": "midPoint", "axis": "x", "start": [0.0, 0.5 * dx, z], "end": [tank.length, 0.5 * dx, z]},
@@ -138,6 +142,7 @@ def _write(case: Path, scene: Scene, dx: float, nx: int, ny: int, end_time: floa
         "end_time": t_end,
         "output_interval": dt_out,
         "water_area_initial": float(alpha.sum() * dx * dx),
+        "density": float(scene.fluid.density),
         "gravity": [float(g[0]), float(g[1])],
         "initial": initial,
         "wall_time_s": 0.0,
@@ -168,7 +173,8 @@ def _read_line(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tank_series(case: Path) -> list[dict]:
-    """One row per sampled time: t, front_x, column_height (m) and the water area (m^2)."""
+    """One row per sampled time: t, front_x, column_height (m), the water area (m^2) and, where the
+    case computes it, the kinetic energy of the water per unit width (J/m; 0 at rest at t = 0)."""
     info = read_case_info(case)
     dx = info["dx"]
     rows = [dict(info["initial"])]
@@ -184,10 +190,13 @@ def tank_series(case: Path) -> list[dict]:
         rows.append({"t": t, "front_x": first_crossing(x, a_floor, 0.0),
                      "column_height": first_crossing(y, a_back, 0.0)})
     volume = _water_volume(case)
+    energy = read_dat(case, "waterKineticEnergy") if "density" in info else None  # cases of 2026-12-24 on
     for r in rows:
         if volume:
             k = min(range(len(volume)), key=lambda i: abs(volume[i][0] - r["t"]))
             r["water_area"] = volume[k][1] / dx  # per unit width: the mesh is dx deep
+        if energy is not None:
+            r["kinetic_energy"] = 0.5 * info["density"] * _at(energy, r["t"], 1) / dx if r["t"] > 0 else 0.0
     return rows
 
 

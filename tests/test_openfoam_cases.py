@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from fishway import Rectangle
 from fishway.closures import CLOSURES
+from mps import Simulation
 from openfoam_cases import CaseError, PoolMesh, build_case, have_openfoam, split_gravity
 from openfoam_cases._build import load_fishway_scene, slope_forces
 from openfoam_cases._cascade import OUTFALL, CascadeMesh, build_cascade_case, cascade_check
@@ -135,6 +136,15 @@ def test_dam_break_tank_case_runs_and_measures_the_front(tmp_path):
     assert front[0] == pytest.approx(0.146) and front[-1] > 0.2          # Z(T = 1.16) ~ 1.5 measured
     assert height[0] == pytest.approx(0.292) and height[-1] < height[0]
     assert math.isfinite(s["front_error_rms_a"]) and s["front_error_points"] >= 2
+    # The water's kinetic energy (J/m), as MPS's series gives it: 0 at rest, then growing as t^2 (a
+    # start at constant acceleration gives KE(0.02) / KE(0.01) = 4; measured 3.93 in both solvers, the
+    # collapse's acceleration easing), and at 0.1 s within 15 % of MPS's at the same spacing (measured
+    # interFoam 12.83, MPS 11.97 J/m, 7 % apart; MPS at a/20 12.05: not MPS's resolution).
+    energy = {round(float(x["t"]), 6): float(x["kinetic_energy"]) for x in rows}
+    assert energy[0.0] == 0.0 and 3.5 < energy[0.02] / energy[0.01] < 4.5
+    sim = Simulation(scene("dam_break", "geometry.d0=0.0146", "run.frames=false", "run.end_time=0.1"))
+    sim.run()
+    assert energy[0.1] == pytest.approx(sim.record()["kinetic_energy"], rel=0.15)
 
 
 def test_cli_bad_dx_is_one_line_naming_the_key(tmp_path):
