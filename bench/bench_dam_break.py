@@ -249,6 +249,24 @@ def slow_phase(bench: dict, recorded: dict | None) -> str | None:
             f"{then:.1f} ms: the host is in a slow phase")
 
 
+def record_unless_slow(out: Path, existing: dict, key: str, entry: dict, force: bool) -> str | None:
+    """Write ``entry`` into ``existing[key]`` and ``existing`` to ``out`` (atomically), unless it ran
+    in a slow phase of the host (``slow_phase`` against the record; ``force`` records it anyway):
+    then it is kept beside the record as ``KEY_slow_phase`` with the reason, which is returned."""
+    slow = None if force else slow_phase(entry, existing.get(key))
+    if slow:  # kept, not lost, but not the record
+        existing[f"{key}_slow_phase"] = {**entry, "not_recorded_because": slow}
+    else:
+        existing[key] = entry
+        existing.pop(f"{key}_slow_phase", None)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(out, json.dumps(existing, indent=2) + "\n")
+    if slow:
+        print(f"bench: not recorded over the bench of {existing[key].get('measured_on')}: {slow}; "
+              f"kept as {key}_slow_phase in {out} (--force records it)")
+    return slow
+
+
 def _median_stream(bench: dict) -> float | None:
     values = [r["stream_calibration_ms"] for r in bench.get("levels", []) if r.get("stream_calibration_ms")]
     return statistics.median(values) if values else None
@@ -487,17 +505,7 @@ def main(argv=None) -> int:
         "provenance": provenance("bench_dam_break", started, now_utc(), threads={"numba": args.threads}),
         **s,
     }
-    slow = None if args.force else slow_phase(entry, existing.get("mps_dam_break"))
-    if slow:  # kept, not lost, but not the record
-        existing["mps_dam_break_slow_phase"] = {**entry, "not_recorded_because": slow}
-    else:
-        existing["mps_dam_break"] = entry
-        existing.pop("mps_dam_break_slow_phase", None)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(out, json.dumps(existing, indent=2) + "\n")
-    if slow:
-        print(f"bench: not recorded over the bench of {existing['mps_dam_break'].get('measured_on')}: {slow}; "
-              f"kept as mps_dam_break_slow_phase in {out} (--force records it)")
+    if record_unless_slow(out, existing, "mps_dam_break", entry, args.force):
         return 0
     m = s["measured"]
     print(f"one thread: cost per particle-step grows {m['cost_growth_1e3_to_1e6'] or float('nan'):.2f}x by size; "

@@ -27,12 +27,12 @@ from bench.bench_dam_break import (
     busy_seconds,
     median_rows,
     paired_speedup,
-    slow_phase,
+    record_unless_slow,
     stream_calibration_ms,
     window_figures,
     write_table,
 )
-from fishway import atomic_write, cpu_model, now_utc, provenance
+from fishway import cpu_model, now_utc, provenance
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -172,17 +172,7 @@ def main(argv=None) -> int:
             "provenance": provenance("bench_fishway_levels", started, now_utc(), threads={"numba": a.threads}),
             **summarise(runs),
         }
-        slow = None if a.force else slow_phase(entry, existing.get("levels"))
-        if slow:  # kept, not lost, but not the record
-            existing["levels_slow_phase"] = {**entry, "not_recorded_because": slow}
-        else:
-            existing["levels"] = entry
-            existing.pop("levels_slow_phase", None)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write(out, json.dumps(existing, indent=2) + "\n")
-        if slow:
-            print(f"bench: not recorded over the bench of {existing['levels'].get('measured_on')}: {slow}; "
-                  f"kept as levels_slow_phase in {out} (--force records it)")
+        record_unless_slow(out, existing, "levels", entry, a.force)
     if not out.is_file():
         raise SystemExit(f"{out}: no recorded bench (run the bench first, or give --out)")
     table = markdown_table(json.loads(out.read_text()))
