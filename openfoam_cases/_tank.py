@@ -190,7 +190,7 @@ def tank_series(case: Path) -> list[dict]:
         rows.append({"t": t, "front_x": first_crossing(x, a_floor, 0.0),
                      "column_height": first_crossing(y, a_back, 0.0)})
     volume = _water_volume(case)
-    energy = read_dat(case, "waterKineticEnergy") if "density" in info else None  # cases of 2026-12-24 on
+    energy = read_dat(case, "waterKineticEnergy") if "density" in info else None  # older cases lack both
     for r in rows:
         if volume:
             k = min(range(len(volume)), key=lambda i: abs(volume[i][0] - r["t"]))
