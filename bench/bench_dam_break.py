@@ -93,20 +93,28 @@ def busy_seconds() -> float | None:
     return busy / os.sysconf("SC_CLK_TCK")
 
 
-def stream_calibration_ms(repeats: int = 5) -> float:
-    """ms of a fixed memory-bound operation (c = a * b + c over 4M doubles, 96 MB streamed), the median
-    of ``repeats``: the machine's speed at the time of a run, beside it, since this machine's memory
-    speed drifts with what its neighbours run, which no load figure inside it shows."""
-    import numpy as np
-
+def _median_ms(operation, repeats: int) -> float:
+    """ms of ``operation(a, b, c)`` on three arrays of 4M doubles (96 MB streamed a call), the median of
+    ``repeats`` calls."""
     a, b, c = (np.full(4_000_000, v) for v in (1.0, 2.0, 3.0))
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        np.multiply(a, b, out=a)
-        np.add(a, c, out=c)
+        operation(a, b, c)
         times.append(1e3 * (time.perf_counter() - t0))
     return statistics.median(times)
+
+
+def _numpy_triad(a, b, c):
+    np.multiply(a, b, out=a)
+    np.add(a, c, out=c)
+
+
+def stream_calibration_ms(repeats: int = 5) -> float:
+    """ms of a fixed memory-bound operation (c = a * b + c over 4M doubles, 96 MB streamed), the median
+    of ``repeats``: the machine's speed at the time of a run, beside it, since this machine's memory
+    speed drifts with what its neighbours run, which no load figure inside it shows."""
+    return _median_ms(_numpy_triad, repeats)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -116,17 +124,11 @@ def _triad(a, b, c):
 
 
 def threaded_stream_ms(repeats: int = 5) -> float:
-    """ms of a triad c = a * b + c over 4M doubles (96 MB streamed) on this process's numba threads,
-    the median of ``repeats`` after one untimed pass: beside a run, what the machine's main memory
-    gives that many threads (a pair loop or matrix product bound by it cannot scale past it)."""
-    a, b, c = (np.full(4_000_000, v) for v in (1.0, 2.0, 3.0))
-    _triad(a, b, c)
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        _triad(a, b, c)
-        times.append(1e3 * (time.perf_counter() - t0))
-    return statistics.median(times)
+    """ms of the same triad on this process's numba threads (``_median_ms``), after one untimed call
+    (the compile or cache load): beside a run, what the machine's main memory gives that many threads
+    (a pair loop or matrix product bound by it cannot scale past it)."""
+    _triad(*(np.zeros(1) for _ in range(3)))
+    return _median_ms(_triad, repeats)
 
 
 def _rss_bytes() -> int:

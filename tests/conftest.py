@@ -9,12 +9,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
-if os.environ.get("PYTEST_XDIST_WORKER") and "NUMBA_CACHE_DIR" not in os.environ:
+if worker := os.environ.get("PYTEST_XDIST_WORKER"):
     # One numba cache per xdist worker (and the runs it starts), set before numba is imported: two
     # processes adding different overloads of one function at once can leave an index naming the
     # other's data file (numba.core.caching.IndexDataCacheFile.save reads, then writes, the index).
-    os.environ["NUMBA_CACHE_DIR"] = str(ROOT / ".numba-cache" / os.environ["PYTEST_XDIST_WORKER"])
-if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("NUMBA_CACHE_DIR", str(ROOT / ".numba-cache" / worker))
     # Two workers share the cores, so numba's threads sleep at a barrier instead of spinning:
     # beside a busy core a two-thread step at 16k took 37 ms so, 113 ms with libgomp's default.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
