@@ -600,7 +600,10 @@ def test_killed_interfoam_runner_takes_its_solver_down_and_resumes(tmp_path):
 def test_interfoam_beside_a_live_run_is_refused_and_ctrl_c_writes_the_current_time(tmp_path):
     from openfoam_cases._run import latest_time
 
-    case = _case(tmp_path)
+    # 4 s of pool (about 20 s of interFoam): the run must outlast the second command's start, which
+    # took over 8 s on a loaded machine (make test's two workers), when 1.5 s of pool had ended first.
+    end_time = 4.0
+    case = _case(tmp_path, end_time)
     proc = _start_runner(case)
     second = _cli("openfoam_cases", "run", str(case), "--no-progress")
     _one_line_error(second, 2, "interFoam is already running here", "process group")
@@ -610,7 +613,7 @@ def test_interfoam_beside_a_live_run_is_refused_and_ctrl_c_writes_the_current_ti
     assert "wrote its current time" in err and "Traceback" not in err, err[-2000:]
     _wait_gone(case)
     t = latest_time(case)
-    assert 0.0 < t < 1.5, (t, err[-2000:])  # written where it stopped
+    assert 0.0 < t < end_time, (t, err[-2000:])  # written where it stopped
     r = _cli("openfoam_cases", "run", str(case), "--no-progress")
     assert r.returncode == 0, r.stderr[-2000:]
     assert (case / "summary.json").exists()
